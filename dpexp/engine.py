@@ -20,6 +20,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from dpexp.borrow import borrow
 from dpexp.kernels import (
     P_D,
     P_E,
@@ -47,15 +48,17 @@ A_ABS, A_ABS_OUT, A_ENERGY, A_T_OUT, A_SIZE = 0, 3, 6, 9, 10
 (L_ETA, L_NU, L_MEAS, L_ETAC, L_NUC, L_A1D, L_TAU, L_DIST, L_BIAS, L_DRIFT, L_WIND, L_CUR, L_XFLOW,
  L_WF) = range(0, 42, 3)
 L_DELTA, L_SIZE = 42, 43
-
-
-
+# Rows of the per-run workspace (see workspace()): the RK4 slopes and stage, the scratch w (layout
+# dpexp.kernels.W_*), the held short vectors, the wave scratch, the filter's next state, the wave
+# state vector (layout dpexp.kernels_waves.SC_*).
+(R_K1, R_K2, R_K3, R_K4, R_XS, R_W, R_ETAC, R_MEAS, R_WF, R_DRIFT, R_WB, R_CS, R_WOUT, R_FNEW, R_SC,
+ R_ROWS) = range(16)
 STATUS_OK, STATUS_DIVERGED = 0, 1
 
 
 @njit(cache=True, inline="always")
-def _rhs(x, dx, w, log_row, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm):
-    """Closed-loop x_dot into ``dx``; fills ``log_row`` when it has length.
+def _rhs(x, dx, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm):
+    """Closed-loop x_dot into ``dx``.
 
     ``w`` is scratch (layout dpexp.kernels.W_*): after the call it holds tau and the load parts.
     ``cs_c`` holds cos, sin of the held eta_c[2] (sampled sensors); without them the law sees x itself.
@@ -80,15 +83,6 @@ def _rhs(x, dx, w, log_row, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, 
         Mi = P_MINV + 3 * i
         dx[3 + i] = pp[Mi] * w[W_F] + pp[Mi + 1] * w[W_F + 1] + pp[Mi + 2] * w[W_F + 2]
         dx[6 + i] = -x[6 + i] * pp[P_TINV + i] + pp[P_E + i] * w_b[i]
-    if log_row.shape[0] > 0:
-        for i in range(3):
-            log_row[L_ETAC + i] = eta_c[i]
-            log_row[L_NUC + i] = x[3 + i]
-            log_row[L_A1D + i] = w[W_A1D + i]
-            log_row[L_TAU + i] = w[W_TAU + i]
-            log_row[L_DIST + i] = w[W_D + i]
-        for i in range(15):
-            log_row[L_BIAS + i] = w[W_PARTS + i]
 
 
 @njit(cache=True, inline="always")
@@ -136,51 +130,46 @@ def _stage(x, k, h, out):
 
 
 @njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
-def run_block(k0, k1, n_steps, log_every, dt, x, xf, acc, noise_s, noise_b, log, log_theta,
-              plant, sens, ctl, centers, widths, eta_d, band, max_pos, max_vel):
+def run_block(k0, k1, n_steps, log_every, dt, x, xf, acc, noise_s, noise_b, log, log_theta, work, wstate,
+              plant, sens, ctl, centers, iw2, eta_d, band, max_pos, max_vel):
     """Advance steps k0..k1-1 (and log t_{n_steps} when k1 == n_steps); returns (status, steps done).
 
-    ``x`` (state), ``xf`` (filter states, (3, order)) and ``acc`` are updated in place; noise rows are
-    the block's standard normal draws; ``log``/``log_theta`` are the run's preallocated logs.
+    ``x`` (state), ``xf`` (filter states, (3, order)), ``acc`` and the workspaces ``work`` (rows R_*)
+    and ``wstate`` (wave state, dpexp.kernels_waves.WS_*) are updated in place; noise rows are the
+    block's standard normal draws; ``log``/``log_theta`` are the run's preallocated logs; ``iw2`` =
+    1 / h_j^2. Every array is the caller's, so the loop works on borrowed views (dpexp.borrow).
     """
-    n, n_l = x.shape[0], widths.shape[0]
-    pp = plant.pp
-    fm = (plant.fm_idx, plant.fm_A, plant.fm_B, plant.fm_C)
-    iw2 = 1.0 / (widths * widths)
-    k1_, k2_, k3_, k4_, xs = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
-    w = np.zeros(W_BETA + n_l)
-    empty = np.zeros(0)
-    eta_c, meas, wf, drift, w_b = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
-    cs_c = np.zeros(2)
-    ws, sc, wout = np.zeros((WS_ROWS, plant.w_omega.shape[0])), np.zeros(SC_SIZE), np.zeros(11)
-    fnew = np.zeros(xf.shape[1])
+    x, xf, acc, noise_s, noise_b = borrow(x), borrow(xf), borrow(acc), borrow(noise_s), borrow(noise_b)
+    log, log_theta, v, ws = borrow(log), borrow(log_theta), borrow(work), borrow(wstate)
+    ctl, centers, iw2, eta_d, band = borrow(ctl), borrow(centers), borrow(iw2), borrow(eta_d), borrow(band)
+    pp = borrow(plant.pp)
+    fm = (borrow(plant.fm_idx), borrow(plant.fm_A), borrow(plant.fm_B), borrow(plant.fm_C))
+    wv = (borrow(plant.w_tab), borrow(plant.w_pos), borrow(plant.w_amp))
+    filt = (borrow(sens.Ad), borrow(sens.Bd), borrow(sens.Cd), borrow(sens.Dd), borrow(sens.noise_std))
+    n, n_l, sampled = x.shape[0], iw2.shape[0], sens.sampled
+    k1_, k2_, k3_, k4_, xs = v[R_K1, :n], v[R_K2, :n], v[R_K3, :n], v[R_K4, :n], v[R_XS, :n]
+    w, eta_c, cs_c = v[R_W, :W_BETA + n_l], v[R_ETAC, :3], v[R_CS, :2]
+    w_b, drift = v[R_WB, :3], v[R_DRIFT, :3]
+    sc, empty = v[R_SC, :SC_SIZE], v[R_SC, :0]
     wave_init(plant, x, k0 * dt, dt, ws, sc)
-    sq = 1.0 / np.sqrt(dt)
     last = k1 + 1 if k1 == n_steps else k1
     for k in range(k0, last):
-        j = k - k0
-        wave_step(plant, x, ws, sc, wout, wf, drift)
-        sample = j < noise_s.shape[0]
-        for i in range(3):
-            meas[i] = x[i] + sens.wave_on * wf[i] + (sens.noise_std[i] * noise_s[j, i] if sample else 0.0)
-            w_b[i] = noise_b[j, i] * sq if sample else 0.0
-        if sens.sampled:
-            _filter(sens, xf, meas, eta_c, fnew)
-            cs_c[0], cs_c[1] = np.cos(eta_c[2]), np.sin(eta_c[2])
+        _sense(k - k0, x, v, ws, sc, wv, plant.w_dh, plant.w_newman, filt, xf, sens.wave_on, sampled,
+               noise_s, noise_b, dt)
         logging = k % log_every == 0
         row = log[k // log_every] if logging else empty
-        _rhs(x, k1_, w, row, eta_c, cs_c, sens.sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm)
+        _rhs(x, k1_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm)
         if logging:
-            _log_state(row, log_theta[k // log_every], x, meas, wf, n_l)
+            _log_state(row, log_theta[k // log_every], x, v, w, n_l)
         if k == n_steps:
             break
         _accumulate(acc, x, w, eta_d, band, k * dt, dt)
         _stage(x, k1_, 0.5 * dt, xs)
-        _rhs(xs, k2_, w, empty, eta_c, cs_c, sens.sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm)
+        _rhs(xs, k2_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm)
         _stage(x, k2_, 0.5 * dt, xs)
-        _rhs(xs, k3_, w, empty, eta_c, cs_c, sens.sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm)
+        _rhs(xs, k3_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm)
         _stage(x, k3_, dt, xs)
-        _rhs(xs, k4_, w, empty, eta_c, cs_c, sens.sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm)
+        _rhs(xs, k4_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm)
         for i in range(n):
             x[i] += dt / 6.0 * (k1_[i] + 2.0 * k2_[i] + 2.0 * k3_[i] + k4_[i])
         if not _healthy(x, max_pos, max_vel):
@@ -189,12 +178,38 @@ def run_block(k0, k1, n_steps, log_every, dt, x, xf, acc, noise_s, noise_b, log,
 
 
 @njit(cache=True, inline="always")
-def _log_state(row, theta_row, x, meas, wf, n_l):
+def _sense(j, x, v, ws, sc, wv, dh, newman, filt, xf, wave_on, sampled, noise_s, noise_b, dt):
+    """The held parts of step j of the block: wave motion and drift, the measurement, the filtered
+    eta_c (and its cos, sin) and the bias noise w_b (rows of ``v``)."""
+    meas, wf, eta_c, w_b = v[R_MEAS, :3], v[R_WF, :3], v[R_ETAC, :3], v[R_WB, :3]
+    wave_step(wv[0], wv[1], wv[2], dh, newman, x, ws, sc, v[R_WOUT, :11], wf, v[R_DRIFT, :3])
+    sample = j < noise_s.shape[0]
+    sq = 1.0 / np.sqrt(dt)
+    nstd = filt[4]
+    for i in range(3):
+        meas[i] = x[i] + wave_on * wf[i] + (nstd[i] * noise_s[j, i] if sample else 0.0)
+        w_b[i] = noise_b[j, i] * sq if sample else 0.0
+    if sampled:
+        _filter(filt, xf, meas, eta_c, v[R_FNEW, :xf.shape[1]])
+        v[R_CS, 0], v[R_CS, 1] = np.cos(eta_c[2]), np.sin(eta_c[2])
+
+
+@njit(cache=True, inline="always")
+def _log_state(row, theta_row, x, v, w, n_l):
+    """One log sample: the state, the measurement, what the law saw, tau and the loads (``w`` as the
+    first RK4 stage left it), and theta."""
     for i in range(3):
         row[L_ETA + i] = x[i]
         row[L_NU + i] = x[3 + i]
-        row[L_MEAS + i] = meas[i]
-        row[L_WF + i] = wf[i]
+        row[L_MEAS + i] = v[R_MEAS, i]
+        row[L_WF + i] = v[R_WF, i]
+        row[L_ETAC + i] = v[R_ETAC, i]
+        row[L_NUC + i] = x[3 + i]
+        row[L_A1D + i] = w[W_A1D + i]
+        row[L_TAU + i] = w[W_TAU + i]
+        row[L_DIST + i] = w[W_D + i]
+    for i in range(15):
+        row[L_BIAS + i] = w[W_PARTS + i]
     row[L_DELTA] = x[9 + 3 * n_l]
     for i in range(3):
         for m in range(n_l):
@@ -202,16 +217,17 @@ def _log_state(row, theta_row, x, meas, wf, n_l):
 
 
 @njit(cache=True, inline="always")
-def _filter(sens, xf, meas, out, new):
+def _filter(filt, xf, meas, out, new):
     """One step of the discretised filter chain per channel: y = C x + D u, x <- A x + B u."""
+    Ad, Bd, Cd, Dd = filt[0], filt[1], filt[2], filt[3]
     n = xf.shape[1]
     for i in range(3):
-        y = sens.Dd[i] * meas[i]
+        y = Dd[i] * meas[i]
         for m in range(n):
-            y += sens.Cd[i, m] * xf[i, m]
-            acc = sens.Bd[i, m] * meas[i]
+            y += Cd[i, m] * xf[i, m]
+            acc = Bd[i, m] * meas[i]
             for q in range(n):
-                acc += sens.Ad[i, m, q] * xf[i, q]
+                acc += Ad[i, m, q] * xf[i, q]
             new[m] = acc
         for m in range(n):
             xf[i, m] = new[m]
@@ -248,6 +264,13 @@ def noise_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator, 
     return tuple(np.random.default_rng(s) for s in seqs)
 
 
+def workspace(problem) -> tuple[np.ndarray, np.ndarray]:
+    """The scratch arrays of one run: rows R_* of a common width, and the wave state (WS_ROWS, K)."""
+    p = problem
+    width = max(p.x0.shape[0], W_BETA + p.widths.shape[0], 11, SC_SIZE, p.xf0.shape[1])
+    return np.zeros((R_ROWS, width)), np.zeros((WS_ROWS, p.plant.w_omega.shape[0]))
+
+
 def integrate(problem, progress: Callable[[int], None] | None = None) -> Trajectory:
     """Run the closed loop of ``problem`` (a dpexp.problem.Problem) to its end or to a divergence.
 
@@ -264,6 +287,8 @@ def integrate(problem, progress: Callable[[int], None] | None = None) -> Traject
     log = np.full((n_log, L_SIZE), np.nan)
     log_theta = np.full((n_log, 3, n_l), np.nan)
     x, xf, acc = p.x0.copy(), p.xf0.copy(), np.zeros(A_SIZE)
+    work, wstate = workspace(p)
+    iw2 = 1.0 / (p.widths * p.widths)
     rng_s, rng_b, _ = noise_streams(p.seed)
     status, done = STATUS_OK, 0
     for k0 in range(0, p.n_steps, BLOCK):
@@ -271,8 +296,8 @@ def integrate(problem, progress: Callable[[int], None] | None = None) -> Traject
         noise_s = rng_s.standard_normal((k1 - k0, 3))
         noise_b = rng_b.standard_normal((k1 - k0, 3))
         status, done = run_block(k0, k1, p.n_steps, p.log_every, p.dt, x, xf, acc, noise_s, noise_b, log,
-                                 log_theta, p.plant, p.sens, p.ctl, p.centers, p.widths, p.eta_d, p.band,
-                                 p.max_pos, p.max_vel)
+                                 log_theta, work, wstate, p.plant, p.sens, p.ctl, p.centers, iw2, p.eta_d,
+                                 p.band, p.max_pos, p.max_vel)
         if progress is not None:
             progress(min(done, p.n_steps))
         if status != STATUS_OK:

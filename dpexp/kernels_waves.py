@@ -41,19 +41,19 @@ def wave_init(plant, x, t, dt, ws, sc):
         ws[WS_KC, k] = plant.w_k[k] * plant.w_cos[k]
         ws[WS_KS, k] = plant.w_k[k] * plant.w_sin[k]
     sc[SC_X], sc[SC_Y] = x[0], x[1]
-    wave_refresh(plant, (x[2] / plant.w_dh) % plant.w_tab.shape[1], ws, sc)
+    wave_refresh(plant.w_tab, plant.w_pos, plant.w_amp, (x[2] / plant.w_dh) % plant.w_tab.shape[1], ws, sc)
 
 
 @njit(cache=True, nogil=True)
-def wave_refresh(plant, shift, ws, sc):
-    """Interpolated coefficients of every component at the grid shift psi / dh, and their window."""
-    n_h = plant.w_tab.shape[1]
-    tab = plant.w_tab
+def wave_refresh(tab, pos, amp, shift, ws, sc):
+    """Interpolated coefficients of every component at the grid shift psi / dh, and their window
+    (``tab``, ``pos``, ``amp``: the Plant's w_tab, w_pos, w_amp)."""
+    n_h = tab.shape[1]
     lo, hi = -np.inf, np.inf
     for i in range(3):
         sc[SC_D + i] = sc[SC_DS + i] = 0.0
-    for k in range(plant.w_omega.shape[0]):
-        u = plant.w_pos[k] - shift  # w_pos in [0, n_h): u in (-n_h, n_h)
+    for k in range(pos.shape[0]):
+        u = pos[k] - shift  # w_pos in [0, n_h): u in (-n_h, n_h)
         if u < 0.0:
             u += n_h
         i0 = int(u)
@@ -62,7 +62,7 @@ def wave_refresh(plant, shift, ws, sc):
             i0 -= n_h
         i1 = i0 + 1 if i0 + 1 < n_h else 0
         lo, hi = max(lo, f - 1.0), min(hi, f)
-        a = plant.w_amp[k]
+        a = amp[k]
         inv = 1.0 / a if a > 0.0 else 0.0
         for m in range(6):
             slope = tab[k, i1, m] - tab[k, i0, m]
@@ -139,28 +139,29 @@ def _advance_newman(ws, amp, dx, dy, ds, out):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def wave_step(plant, x, ws, sc, out, wf, drift):
+def wave_step(tab, pos, amp, dh, newman, x, ws, sc, out, wf, drift):
     """Wave-frequency motion eta_WF (earth axes for x, y) and the wave drift (body) at t_k.
 
     eta_WF,i = sum_k zeta_k Im(H_ik(beta_k) exp(j theta_k)), theta_k = w_k t + phi_k - k_k (x cos Psi_k
     + y sin Psi_k), beta_k = Psi_k - psi (README physics); H and the drift are linear in beta on the
     wave field's periodic heading grid. The drift is the mean drift sum_k zeta_k^2 D_k, or with
-    ``plant.w_newman`` Newman's slowly varying drift Re[(sum_j zeta_j D_j e^{j theta_j})
-    conj(sum_k zeta_k e^{j theta_k})] (Newman 1974). ``out`` is scratch of length 11.
+    ``newman`` Newman's slowly varying drift Re[(sum_j zeta_j D_j e^{j theta_j})
+    conj(sum_k zeta_k e^{j theta_k})] (Newman 1974). ``tab``, ``pos``, ``amp``, ``dh`` are the Plant's
+    w_tab, w_pos, w_amp, w_dh; ``out`` is scratch of length 11.
     """
     for i in range(3):
         wf[i] = drift[i] = 0.0
     if ws.shape[1] == 0:
         return
-    shift = (x[2] / plant.w_dh) % plant.w_tab.shape[1]
+    shift = (x[2] / dh) % tab.shape[1]
     ds = shift - sc[SC_REF]
     if not (sc[SC_LO] <= ds <= sc[SC_HI]):
-        wave_refresh(plant, shift, ws, sc)
+        wave_refresh(tab, pos, amp, shift, ws, sc)
         ds = 0.0
     dx, dy = x[0] - sc[SC_X], x[1] - sc[SC_Y]
     sc[SC_X], sc[SC_Y] = x[0], x[1]
-    if plant.w_newman:
-        _advance_newman(ws, plant.w_amp, dx, dy, ds, out)
+    if newman:
+        _advance_newman(ws, amp, dx, dy, ds, out)
         for i in range(3):
             drift[i] = out[3 + 2 * i] * out[9] + out[4 + 2 * i] * out[10]
     else:

@@ -95,3 +95,23 @@ def test_logging_is_decimated_and_aligned(dt):
     np.testing.assert_allclose(res["time"], np.arange(41) * 0.5)
     np.testing.assert_allclose(res["eta"][0], [20, 20, np.deg2rad(10)])
     np.testing.assert_array_equal(res["controller/eta"], res["eta"])  # ideal sensors: the true state
+
+
+def test_borrow_is_a_view_of_the_same_memory_and_refuses_strided_arrays():
+    from numba import njit
+
+    from dpexp.borrow import borrow
+
+    @njit
+    def scale_borrowed(a, f):
+        b = borrow(a)
+        for i in range(b.shape[0]):
+            for j in range(b.shape[1]):
+                b[i, j] *= f
+        return b.shape[0], b.shape[1]
+
+    a = np.arange(6.0).reshape(2, 3)
+    assert scale_borrowed(a, 2.0) == (2, 3)
+    np.testing.assert_array_equal(a, 2.0 * np.arange(6.0).reshape(2, 3))
+    with pytest.raises(ValueError, match="C-contiguous"):
+        scale_borrowed(np.zeros((3, 4))[:, ::2], 1.0)
