@@ -61,16 +61,44 @@ def rbf(ctl, centers, iw2, s0, s1, s2, s3, s4, s5, w):
               + s4 * ctl[R_STEP + 4] + s5 * ctl[R_STEP + 5])
         lc, lq = (2.0 * sl - ss) * ih2, 2.0 * sd * ih2
         if abs(lc) + (n_l - 1) * abs(lq) + ctl[R_LKMAX] < R_LIMIT:
-            p = np.exp(lc)
-            q = np.exp(lq)
-            for j in range(n_l):
-                w[W_BETA + j] = p * ctl[R_K + j]
-                p *= q
+            _geometric(np.exp(lc), np.exp(lq), ctl, w, n_l)
             return
     for j in range(n_l):
         d0, d1, d2 = s0 - centers[j, 0], s1 - centers[j, 1], s2 - centers[j, 2]
         d3, d4, d5 = s3 - centers[j, 3], s4 - centers[j, 4], s5 - centers[j, 5]
         w[W_BETA + j] = np.exp(-(d0 * d0 + d1 * d1 + d2 * d2 + d3 * d3 + d4 * d4 + d5 * d5) * iw2[j])
+
+
+@njit(cache=True, inline="always")
+def _geometric(p, q, ctl, w, n_l):
+    """w[W_BETA + j] = K_j p q^j, j < n_l, by four interleaved products (short dependency chains)."""
+    q2 = q * q
+    q4 = q2 * q2
+    p0, p1, p2, p3 = p, p * q, p * q2, p * q2 * q
+    j = 0
+    while j + 4 <= n_l:
+        w[W_BETA + j] = p0 * ctl[R_K + j]
+        w[W_BETA + j + 1] = p1 * ctl[R_K + j + 1]
+        w[W_BETA + j + 2] = p2 * ctl[R_K + j + 2]
+        w[W_BETA + j + 3] = p3 * ctl[R_K + j + 3]
+        p0, p1, p2, p3 = p0 * q4, p1 * q4, p2 * q4, p3 * q4
+        j += 4
+    for m in range(n_l - j):
+        w[W_BETA + j + m] = (p0, p1, p2)[m] * ctl[R_K + j + m]
+
+
+@njit(cache=True, inline="always")
+def _weights(x, dx, w, o, n_l, frozen, gamma, sigma, z2):
+    """theta_i^T beta for the row theta_i = x[o:o+l], and theta_i_dot into dx[o:o+l]:
+    -Gamma_i (beta z2_i + sigma_i theta_i), or 0 inside the dead zone (``frozen``, eq. 26)."""
+    m = 0.0 if frozen else -gamma
+    acc = 0.0
+    for j in range(n_l):
+        bj = w[W_BETA + j]
+        th = x[o + j]
+        acc += th * bj
+        dx[o + j] = m * (bj * z2 + sigma * th)
+    return acc
 
 
 @njit(cache=True, inline="always")
@@ -108,21 +136,9 @@ def law(ctl, centers, iw2, eta, c, s, x, dx, eta_d, w):
     t2 = -z1r - ctl[6] * z2r
     rbf(ctl, centers, iw2, u, v, r, a0, a1, a2, w)
     robust = kind == LAW_PROPOSED
-    f0 = robust and abs(z2x) < ctl[13]
-    f1 = robust and abs(z2y) < ctl[14]
-    f2 = robust and abs(z2r) < ctl[15]
-    g0, g1, g2 = ctl[7], ctl[8], ctl[9]
-    sg0, sg1, sg2 = ctl[10], ctl[11], ctl[12]
-    o0 = o1 = o2 = 0.0
-    for j in range(n_l):  # the three rows in one pass: three independent sums (theta_i^T beta)
-        bj = w[W_BETA + j]
-        th0, th1, th2 = x[9 + j], x[9 + n_l + j], x[9 + 2 * n_l + j]
-        o0 += th0 * bj
-        o1 += th1 * bj
-        o2 += th2 * bj
-        dx[9 + j] = 0.0 if f0 else -g0 * (bj * z2x + sg0 * th0)
-        dx[9 + n_l + j] = 0.0 if f1 else -g1 * (bj * z2y + sg1 * th1)
-        dx[9 + 2 * n_l + j] = 0.0 if f2 else -g2 * (bj * z2r + sg2 * th2)
+    o0 = _weights(x, dx, w, 9, n_l, robust and abs(z2x) < ctl[13], ctl[7], ctl[10], z2x)
+    o1 = _weights(x, dx, w, 9 + n_l, n_l, robust and abs(z2y) < ctl[14], ctl[8], ctl[11], z2y)
+    o2 = _weights(x, dx, w, 9 + 2 * n_l, n_l, robust and abs(z2r) < ctl[15], ctl[9], ctl[12], z2r)
     w[W_TAU], w[W_TAU + 1], w[W_TAU + 2] = t0 + o0, t1 + o1, t2 + o2
     last = 9 + 3 * n_l
     if not robust:
