@@ -13,7 +13,7 @@ implementation of the same loop that tests compare against.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import NamedTuple
 
@@ -309,7 +309,14 @@ def integrate(problem, progress: Callable[[int], None] | None = None) -> Traject
 
 
 def integrate_many(problems: Sequence, workers: int | None = None) -> list[Trajectory]:
-    """Integrate independent problems in parallel threads; the results are in the order given.
+    """Integrate independent problems in parallel threads; the results are in the order given
+    (``list(integrate_iter(problems, workers))``)."""
+    return list(integrate_iter(problems, workers))
+
+
+def integrate_iter(problems: Sequence, workers: int | None = None) -> Iterator[Trajectory]:
+    """Integrate independent problems in parallel threads, yielding each trajectory in order as soon as
+    it is done, while the threads go on with the next ones (so a caller can write files meanwhile).
 
     ``run_block`` is compiled with ``nogil=True``, so threads run the compiled loops on all cores in one
     process; each run draws its own noise from its own seed, so every trajectory is bit-identical to
@@ -327,6 +334,7 @@ def integrate_many(problems: Sequence, workers: int | None = None) -> list[Traje
         workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
     workers = max(1, min(int(workers), len(problems)))
     if workers == 1:
-        return [integrate(p) for p in problems]
+        yield from (integrate(p) for p in problems)
+        return
     with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="dpexp-integrate") as pool:
-        return list(pool.map(integrate, problems))
+        yield from pool.map(integrate, problems)

@@ -198,10 +198,11 @@ def write_result(run_dir: Path, result: RunResult, compression: str = "none") ->
 
 def run_many(points: list[tuple[DictConfig, Path, list[str]]], workers: int | None = None):
     """Simulate a batch of (config, run_dir, overrides) in parallel threads and write each run's files;
-    yields (index, RunResult) as the batch's runs are written, in order."""
+    yields (index, RunResult) as the batch's runs are written, in order. The files of one run are
+    written while the threads integrate the next (dpexp.engine.integrate_iter)."""
     typed = [validate(cfg) for cfg, _, _ in points]
     prepared = [prepare(t) for t in typed]
-    trajs = eng.integrate_many([prob for _, prob in prepared], workers)
+    trajs = eng.integrate_iter([prob for _, prob in prepared], workers)
     for i, ((cfg, run_dir, overrides), (eff, prob), traj) in enumerate(zip(points, prepared, trajs,
                                                                            strict=True)):
         result = finish(eff, prob, traj, config_text(cfg), overrides)

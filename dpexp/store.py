@@ -14,6 +14,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import yaml
+from h5py import h5a, h5d, h5f, h5g, h5p, h5s, h5t
 from omegaconf import DictConfig, OmegaConf
 
 from dpexp import __version__
@@ -43,29 +44,81 @@ def write_run(path: str | Path, result: RunResult, compression: str = "none") ->
     """Write ``result`` to ``path`` (run.h5) atomically; metrics go to the /metrics group's attributes.
 
     ``compression`` "gzip" compresses the large datasets (level 4, shuffled); "none" writes them raw.
+    The file is written through h5py's low-level API (:class:`_Writer`), several times faster than
+    its high-level objects for the ~20 datasets and ~60 attributes of a run; h5py reads it as usual.
     """
+    root = {"schema_version": SCHEMA_VERSION, "dpexp_version": __version__, "config": result.config,
+            "overrides": json.dumps(result.overrides), "seed": result.seed, "status": result.status,
+            "created": datetime.now(timezone.utc).isoformat(timespec="seconds"), **result.attrs}
 
     def write(tmp: Path) -> None:
-        with h5py.File(tmp, "w") as f:
-            f.attrs["schema_version"] = SCHEMA_VERSION
-            f.attrs["dpexp_version"] = __version__
-            f.attrs["config"] = result.config
-            f.attrs["overrides"] = json.dumps(result.overrides)
-            f.attrs["seed"] = result.seed
-            f.attrs["status"] = result.status
-            f.attrs["created"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
-            for key, value in result.attrs.items():
-                f.attrs[key] = value
+        with _Writer(tmp) as f:
+            for key, value in root.items():
+                f.attr(f.fid, key, value)
             for name, data in result.signals.items():
                 big = compression == "gzip" and data.ndim >= 2 and data.size > 4096
-                ds = f.create_dataset(name, data=data, compression="gzip" if big else None,
-                                      compression_opts=4 if big else None, shuffle=big)
-                ds.attrs["units"] = result.units.get(name, "")
-            g = f.create_group("metrics")
-            for key, value in result.metrics.items():
-                g.attrs[key] = value
+                f.dataset(name, data, {"units": result.units.get(name, "")}, gzip=big)
+            f.group("metrics", result.metrics)
 
     return atomic_write(Path(path), write)
+
+
+class _Writer:
+    """A new HDF5 file written with h5py's low-level API: datasets (intermediate groups created),
+    groups and attributes stored as h5py's high-level API stores them (str as variable-length UTF-8,
+    Python int as int64, float as float64)."""
+
+    _STR = h5py.string_dtype()
+
+    def __init__(self, path: Path):
+        self.fid = h5f.create(str(path).encode(), h5f.ACC_TRUNC)
+        self._lcpl = h5p.create(h5p.LINK_CREATE)
+        self._lcpl.set_create_intermediate_group(True)
+        self._lcpl.set_char_encoding(h5t.CSET_UTF8)
+        self._scalar = h5s.create(h5s.SCALAR)
+        self._types: dict = {}
+
+    def __enter__(self) -> _Writer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.fid.close()
+
+    def attr(self, obj, name: str, value) -> None:
+        """Attribute ``name`` = ``value`` (a str or a number) on the object id ``obj``."""
+        data = np.array(value, dtype=self._STR) if isinstance(value, str) else np.asarray(value)
+        types = self._types.get(data.dtype)
+        if types is None:
+            types = self._types[data.dtype] = (h5t.py_create(data.dtype, logical=True),
+                                               h5t.py_create(data.dtype))
+        space = self._scalar if data.ndim == 0 else h5s.create_simple(data.shape)
+        aid = h5a.create(obj, name.encode(), types[0], space)
+        aid.write(data, mtype=types[1])
+        aid.close()
+
+    def dataset(self, name: str, data: np.ndarray, attrs: dict, gzip: bool = False) -> None:
+        """Dataset ``name`` holding ``data`` (contiguous, or chunked, shuffled and gzip level 4)."""
+        data = np.ascontiguousarray(data)
+        dcpl = None
+        if gzip:
+            dcpl = h5p.create(h5p.DATASET_CREATE)
+            dcpl.set_chunk(h5py.filters.guess_chunk(data.shape, None, data.dtype.itemsize))
+            dcpl.set_shuffle()
+            dcpl.set_deflate(4)
+        did = h5d.create(self.fid, name.encode(), h5t.py_create(data.dtype, logical=True),
+                         h5s.create_simple(data.shape), dcpl=dcpl, lcpl=self._lcpl)
+        if data.size:
+            did.write(h5s.ALL, h5s.ALL, data)
+        for key, value in attrs.items():
+            self.attr(did, key, value)
+        did.close()
+
+    def group(self, name: str, attrs: dict) -> None:
+        """Group ``name`` with the given attributes."""
+        gid = h5g.create(self.fid, name.encode(), lcpl=self._lcpl)
+        for key, value in attrs.items():
+            self.attr(gid, key, value)
+        gid.close()
 
 
 def write_metrics(path: str | Path, metrics: dict[str, float], units: dict[str, str], status: str,
