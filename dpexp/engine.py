@@ -12,14 +12,19 @@ implementation of the same loop that tests compare against.
 
 from __future__ import annotations
 
+import hashlib
 import os
+import sys
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
+from dpexp import borrow as borrow_module
+from dpexp import kernels, kernels_waves
 from dpexp.borrow import borrow
 from dpexp.kernels import (
     P_D,
@@ -242,6 +247,24 @@ def _healthy(x, max_pos, max_vel):
     return (abs(x[0]) <= max_pos and abs(x[1]) <= max_pos and abs(x[3]) <= max_vel and abs(x[4]) <= max_vel
             and abs(x[5]) <= max_vel)
 
+
+def _key_cache_on_sources(dispatcher, modules) -> bool:
+    """Key ``dispatcher``'s numba cache on the sources of all ``modules``; True if it took effect.
+
+    numba stamps a cached function with its own file's time and size only; run_block inlines kernels
+    from other files, so after an edit there numba would silently load the old compiled loop. The
+    stamp (numba.core.caching.IndexDataCacheFile._source_stamp) becomes a hash of every source.
+    """
+    digest = hashlib.sha256(b"".join(Path(m.__file__).read_bytes() for m in modules)).hexdigest()
+    cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+    if cache_file is None or not hasattr(cache_file, "_source_stamp"):
+        return False
+    cache_file._source_stamp = digest
+    return True
+
+
+KERNEL_MODULES = (sys.modules[__name__], kernels, kernels_waves, borrow_module)
+CACHE_KEYED = _key_cache_on_sources(run_block, KERNEL_MODULES)
 
 BLOCK = 4096  # steps per compiled call: noise is drawn per block, so memory stays flat
 

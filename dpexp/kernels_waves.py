@@ -5,11 +5,12 @@ The numpy originals are :func:`dpexp.environment.waves.wave_frequency_motion`, :
 
 Per-run state is one (WS_ROWS, K) array ``ws`` (structure of arrays, one contiguous row per quantity)
 and a small vector ``sc`` (layout SC_*). The heading interpolation is linear in the grid position
-u_k = Psi_k / dh - psi / dh, and every component's u moves by the same amount as psi changes: while psi
-stays within the window where no component crosses a cell edge, the interpolated coefficient is
-exactly A_k - ds S_k (ds the shift since the last refresh, S_k the cell's slope), so the per-step work
-is streaming arithmetic, and the mean drift is O(1): sum A - ds sum S. The window is recomputed at each
-refresh (the smallest distance of any component to its cell edge).
+u_k = Psi_k / dh - psi / dh, and every component's u moves by the same amount as psi changes: with ds
+the shift since a reference heading, the interpolated coefficient is exactly A_k - ds S_k (S_k the
+cell's slope) while ds stays in the component's window, so the per-step work is streaming arithmetic,
+and the mean drift is O(1): sum A - ds sum S. When ds leaves the common window (the intersection of
+all components' windows), only the components that crossed a cell edge are re-interpolated, relative
+to the same reference (:func:`wave_update`); a full refresh resets the reference every grid step.
 """
 
 from __future__ import annotations
@@ -18,12 +19,14 @@ import numpy as np
 from numba import njit
 
 # Rows of ``ws``: phasor exp(j theta_k), per-step rotation exp(j w_k dt), k_k cos Psi_k, k_k sin Psi_k,
-# then a_k (Re H, Im H) at the refresh heading (6 rows) and their slopes per grid step (6 rows), then the
-# Newman coefficients D_k / a_k (3 rows) and their slopes (3 rows).
+# then a_k (Re H, Im H) relative to the reference heading (6 rows) and their slopes per grid step (6
+# rows), then the Newman coefficients D_k / a_k (3 rows) and their slopes (3 rows)...
 WS_ZR, WS_ZI, WS_ER, WS_EI, WS_KC, WS_KS = 0, 1, 2, 3, 4, 5
-WS_A, WS_S, WS_N, WS_NS, WS_ROWS = 6, 12, 18, 21, 24
-# Layout of ``sc``: shift at the refresh, window [lo, hi] of ds, the ship's last x, y, sum of the mean
-# drift at the refresh (3) and of its slopes (3).
+WS_A, WS_S, WS_N, WS_NS = 6, 12, 18, 21
+# ... then each component's window [lo, hi] of ds (2 rows), its mean drift and slope (3 + 3 rows).
+WS_LO, WS_HI, WS_MD, WS_MDS, WS_ROWS = 24, 25, 26, 29, 32
+# Layout of ``sc``: the reference shift, the common window [lo, hi] of ds, the ship's last x, y, the sum
+# of the mean drift relative to the reference (3) and of its slopes (3).
 SC_REF, SC_LO, SC_HI, SC_X, SC_Y, SC_D, SC_DS, SC_SIZE = 0, 1, 2, 3, 4, 5, 8, 11
 # fastmath subset of the reduction loops: reassociation lets LLVM vectorise the sums (SIMD lanes
 # add in a different order), contraction allows fused multiply-adds. Deterministic on one machine.
@@ -46,36 +49,71 @@ def wave_init(plant, x, t, dt, ws, sc):
 
 @njit(cache=True, nogil=True)
 def wave_refresh(tab, pos, amp, shift, ws, sc):
-    """Interpolated coefficients of every component at the grid shift psi / dh, and their window
-    (``tab``, ``pos``, ``amp``: the Plant's w_tab, w_pos, w_amp)."""
+    """Every component interpolated at the grid shift psi / dh, which becomes the reference, and the
+    window (``tab``, ``pos``, ``amp``: the Plant's w_tab, w_pos, w_amp)."""
+    sc[SC_REF] = shift
+    for k in range(pos.shape[0]):
+        _interpolate(tab, pos, amp, k, shift, 0.0, ws)
+    _window(ws, sc)
+
+
+@njit(cache=True, nogil=True)
+def wave_update(tab, pos, amp, shift, ds, ws, sc):
+    """At ds = shift - reference outside the window: re-interpolate only the components that left their
+    cell (still relative to the same reference), then the window and the drift sums. A full
+    :func:`wave_refresh` instead once |ds| exceeds one grid step (bounds the cancellation in A - ds S,
+    and covers psi wrapping)."""
+    if abs(ds) > 1.0:
+        wave_refresh(tab, pos, amp, shift, ws, sc)
+        return
+    for k in range(pos.shape[0]):
+        if not (ws[WS_LO, k] <= ds <= ws[WS_HI, k]):
+            _interpolate(tab, pos, amp, k, shift, ds, ws)
+    _window(ws, sc)
+
+
+@njit(cache=True, inline="always")
+def _interpolate(tab, pos, amp, k, shift, ds, ws):
+    """Component k's cell at the grid shift ``shift`` = reference + ds, written relative to the reference:
+    a_k (Re H, Im H)(ds') = A_k - ds' S_k exactly for every ds' in [WS_LO, WS_HI] (linear in heading on
+    the cell); likewise the mean drift d_k - ds' d'_k and Newman's coefficients divided by a_k."""
     n_h = tab.shape[1]
+    u = pos[k] - shift  # w_pos in [0, n_h): u in (-n_h, n_h)
+    if u < 0.0:
+        u += n_h
+    i0 = int(u)
+    f = u - i0
+    if i0 >= n_h:
+        i0 -= n_h
+    i1 = i0 + 1 if i0 + 1 < n_h else 0
+    ws[WS_LO, k], ws[WS_HI, k] = ds + f - 1.0, ds + f
+    g = f + ds
+    a = amp[k]
+    inv = 1.0 / a if a > 0.0 else 0.0
+    for m in range(6):
+        slope = tab[k, i1, m] - tab[k, i0, m]
+        ws[WS_A + m, k] = a * (tab[k, i0, m] + g * slope)
+        ws[WS_S + m, k] = a * slope
+    for m in range(3):
+        slope = tab[k, i1, 6 + m] - tab[k, i0, 6 + m]
+        d = tab[k, i0, 6 + m] + g * slope
+        ws[WS_MD + m, k], ws[WS_MDS + m, k] = d, slope
+        ws[WS_N + m, k] = d * inv
+        ws[WS_NS + m, k] = slope * inv
+
+
+@njit(cache=True, inline="always")
+def _window(ws, sc):
+    """The common window [max WS_LO, min WS_HI] of ds, and the mean-drift sums sum d_k, sum d'_k."""
     lo, hi = -np.inf, np.inf
     for i in range(3):
         sc[SC_D + i] = sc[SC_DS + i] = 0.0
-    for k in range(pos.shape[0]):
-        u = pos[k] - shift  # w_pos in [0, n_h): u in (-n_h, n_h)
-        if u < 0.0:
-            u += n_h
-        i0 = int(u)
-        f = u - i0
-        if i0 >= n_h:
-            i0 -= n_h
-        i1 = i0 + 1 if i0 + 1 < n_h else 0
-        lo, hi = max(lo, f - 1.0), min(hi, f)
-        a = amp[k]
-        inv = 1.0 / a if a > 0.0 else 0.0
-        for m in range(6):
-            slope = tab[k, i1, m] - tab[k, i0, m]
-            ws[WS_A + m, k] = a * (tab[k, i0, m] + f * slope)
-            ws[WS_S + m, k] = a * slope
+    for k in range(ws.shape[1]):
+        lo, hi = max(lo, ws[WS_LO, k]), min(hi, ws[WS_HI, k])
         for m in range(3):
-            slope = tab[k, i1, 6 + m] - tab[k, i0, 6 + m]
-            d = tab[k, i0, 6 + m] + f * slope
-            sc[SC_D + m] += d
-            sc[SC_DS + m] += slope
-            ws[WS_N + m, k] = d * inv
-            ws[WS_NS + m, k] = slope * inv
-    sc[SC_REF], sc[SC_LO], sc[SC_HI] = shift, lo, hi
+            sc[SC_D + m] += ws[WS_MD + m, k]
+            sc[SC_DS + m] += ws[WS_MDS + m, k]
+    sc[SC_LO], sc[SC_HI] = lo, hi
 
 
 @njit(cache=True, inline="always", fastmath=FAST)
@@ -156,8 +194,8 @@ def wave_step(tab, pos, amp, dh, newman, x, ws, sc, out, wf, drift):
     shift = (x[2] / dh) % tab.shape[1]
     ds = shift - sc[SC_REF]
     if not (sc[SC_LO] <= ds <= sc[SC_HI]):
-        wave_refresh(tab, pos, amp, shift, ws, sc)
-        ds = 0.0
+        wave_update(tab, pos, amp, shift, ds, ws, sc)
+        ds = shift - sc[SC_REF]
     dx, dy = x[0] - sc[SC_X], x[1] - sc[SC_Y]
     sc[SC_X], sc[SC_Y] = x[0], x[1]
     if newman:

@@ -115,3 +115,18 @@ def test_borrow_is_a_view_of_the_same_memory_and_refuses_strided_arrays():
     np.testing.assert_array_equal(a, 2.0 * np.arange(6.0).reshape(2, 3))
     with pytest.raises(ValueError, match="C-contiguous"):
         scale_borrowed(np.zeros((3, 4))[:, ::2], 1.0)
+
+
+def test_compiled_loop_cache_is_keyed_on_every_kernel_source():
+    """run_block inlines kernels from several files; its numba cache stamp must cover all of them, or an
+    edit to a kernel would silently run the previously compiled loop."""
+    import hashlib
+    from pathlib import Path
+
+    from dpexp import engine as eng
+
+    assert eng.CACHE_KEYED
+    names = sorted(Path(m.__file__).name for m in eng.KERNEL_MODULES)
+    assert names == ["borrow.py", "engine.py", "kernels.py", "kernels_waves.py"]
+    digest = hashlib.sha256(b"".join(Path(m.__file__).read_bytes() for m in eng.KERNEL_MODULES)).hexdigest()
+    assert eng.run_block._cache._cache_file._source_stamp == digest

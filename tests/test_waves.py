@@ -326,3 +326,41 @@ def test_mss_field_reproduces_hydro_lookup() -> None:
         assert np.all(np.isfinite(g.rao_re)) and np.all(np.isfinite(g.drift))
         # MSS's amplitude/phase lookup agrees with Re/Im at the table headings' significant motion
         np.testing.assert_allclose(significant_response(g, 0.0), significant_response(f, 0.0), rtol=0.1)
+
+
+@pytest.mark.parametrize("newman", [False, True], ids=["mean", "newman"])
+def test_compiled_wave_step_matches_direct_interpolation_along_a_wandering_heading(newman):
+    """The cached coefficients (dpexp.kernels_waves: windows, partial re-interpolation, full refreshes,
+    psi wrapping through 0) against direct interpolation at every step of a heading path that drifts
+    slowly, turns back, jumps and wraps."""
+    from dataclasses import replace
+
+    from dpexp import compose
+    from dpexp.engine import workspace
+    from dpexp.kernels_waves import SC_SIZE, wave_init, wave_step
+    from dpexp.problem import build_problem
+    from dpexp.runner import wave_field
+    from dpexp.validation import validate
+
+    cfg = validate(compose(["ship=supply", "sea=state3", "sim.duration=10"]))
+    field = replace(wave_field(cfg)[0], newman=newman)
+    prob = build_problem(cfg, field, "test")
+    pl, dt = prob.plant, 0.05
+    _, ws = workspace(prob)
+    sc, out, wf, drift = np.zeros(SC_SIZE), np.zeros(11), np.zeros(3), np.zeros(3)
+    rng = np.random.default_rng(3)
+    steps = 1500
+    psi = np.cumsum(rng.normal(0.0, 2e-4, steps)) + np.radians(3.0) * np.sin(np.linspace(0, 6, steps))
+    psi[700:] += np.radians(40.0)  # a jump of many grid cells
+    psi[1100:] -= np.radians(45.0)  # back, then through 0 (wrap)
+    x = np.zeros(3)
+    x[2] = psi[0]
+    wave_init(pl, x, 0.0, dt, ws, sc)
+    for k in range(steps):
+        x[0], x[1], x[2] = 0.3 * np.sin(0.01 * k), -0.2 + 1e-4 * k, psi[k]
+        wave_step(pl.w_tab, pl.w_pos, pl.w_amp, pl.w_dh, pl.w_newman, x, ws, sc, out, wf, drift)
+        t = k * dt
+        want_wf = wave_frequency_motion(field, t, x)
+        want_d = newman_drift(field, t, x[2], x[0], x[1]) if newman else mean_drift(field, x[2])
+        np.testing.assert_allclose(wf, want_wf, rtol=1e-9, atol=1e-12 * np.abs(want_wf).max())
+        np.testing.assert_allclose(drift, want_d, rtol=1e-9, atol=1e-9 * np.abs(want_d).max())
