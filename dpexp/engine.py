@@ -55,20 +55,21 @@ A_ABS, A_ABS_OUT, A_ENERGY, A_T_OUT, A_SIZE = 0, 3, 6, 9, 10
 L_DELTA, L_SIZE = 42, 43
 # Rows of the per-run workspace (see workspace()): the RK4 slopes and stage, the scratch w (layout
 # dpexp.kernels.W_*), the held short vectors, the wave scratch, the filter's next state, the wave
-# state vector (layout dpexp.kernels_waves.SC_*).
+# state vector (layout dpexp.kernels_waves.SC_*), cos, sin of psi at the step's start and that psi.
 (R_K1, R_K2, R_K3, R_K4, R_XS, R_W, R_ETAC, R_MEAS, R_WF, R_DRIFT, R_WB, R_CS, R_WOUT, R_FNEW, R_SC,
- R_ROWS) = range(16)
+ R_CS0, R_ROWS) = range(17)
 STATUS_OK, STATUS_DIVERGED = 0, 1
 
 
 @njit(cache=True, inline="always")
-def _rhs(x, dx, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm):
+def _rhs(x, dx, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm, cs0):
     """Closed-loop x_dot into ``dx``.
 
     ``w`` is scratch (layout dpexp.kernels.W_*): after the call it holds tau and the load parts.
     ``cs_c`` holds cos, sin of the held eta_c[2] (sampled sensors); without them the law sees x itself.
+    ``cs0`` = cos, sin of psi at the step's start and that psi (:func:`_cos_sin`).
     """
-    c, s = np.cos(x[2]), np.sin(x[2])
+    c, s = _cos_sin(x[2], cs0)
     cc, sc = cs_c[0], cs_c[1]
     if not sampled:
         for i in range(3):
@@ -88,6 +89,19 @@ def _rhs(x, dx, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_
         Mi = P_MINV + 3 * i
         dx[3 + i] = pp[Mi] * w[W_F] + pp[Mi + 1] * w[W_F + 1] + pp[Mi + 2] * w[W_F + 2]
         dx[6 + i] = -x[6 + i] * pp[P_TINV + i] + pp[P_E + i] * w_b[i]
+
+
+@njit(cache=True, inline="always")
+def _cos_sin(psi, cs0):
+    """cos, sin of a stage's psi from those of the step's psi0 = cs0[2] by the angle sum, with series
+    for the increment d = psi - psi0 (|d| < 1e-2 rad: truncation below 1e-20); directly otherwise."""
+    d = psi - cs0[2]
+    if abs(d) >= 1e-2:
+        return np.cos(psi), np.sin(psi)
+    d2 = d * d
+    cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0 - d2 / 40320.0)))
+    sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 / 5040.0)))
+    return cs0[0] * cd - cs0[1] * sd, cs0[1] * cd + cs0[0] * sd
 
 
 @njit(cache=True, inline="always")
@@ -155,7 +169,7 @@ def run_block(k0, k1, n_steps, log_every, dt, x, xf, acc, noise_s, noise_b, log,
     k1_, k2_, k3_, k4_, xs = v[R_K1, :n], v[R_K2, :n], v[R_K3, :n], v[R_K4, :n], v[R_XS, :n]
     w, eta_c, cs_c = v[R_W, :W_BETA + n_l], v[R_ETAC, :3], v[R_CS, :2]
     w_b, drift = v[R_WB, :3], v[R_DRIFT, :3]
-    sc, empty = v[R_SC, :SC_SIZE], v[R_SC, :0]
+    sc, empty, cs0 = v[R_SC, :SC_SIZE], v[R_SC, :0], v[R_CS0, :3]
     wave_init(plant, x, k0 * dt, dt, ws, sc)
     last = k1 + 1 if k1 == n_steps else k1
     for k in range(k0, last):
@@ -163,18 +177,18 @@ def run_block(k0, k1, n_steps, log_every, dt, x, xf, acc, noise_s, noise_b, log,
                noise_s, noise_b, dt)
         logging = k % log_every == 0
         row = log[k // log_every] if logging else empty
-        _rhs(x, k1_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm)
+        _rhs(x, k1_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm, cs0)
         if logging:
             _log_state(row, log_theta[k // log_every], x, v, w, n_l)
         if k == n_steps:
             break
         _accumulate(acc, x, w, eta_d, band, k * dt, dt)
         _stage(x, k1_, 0.5 * dt, xs)
-        _rhs(xs, k2_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm)
+        _rhs(xs, k2_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm, cs0)
         _stage(x, k2_, 0.5 * dt, xs)
-        _rhs(xs, k3_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm)
+        _rhs(xs, k3_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm, cs0)
         _stage(x, k3_, dt, xs)
-        _rhs(xs, k4_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm)
+        _rhs(xs, k4_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm, cs0)
         for i in range(n):
             x[i] += dt / 6.0 * (k1_[i] + 2.0 * k2_[i] + 2.0 * k3_[i] + k4_[i])
         if not _healthy(x, max_pos, max_vel):
@@ -187,7 +201,9 @@ def _sense(j, x, v, ws, sc, wv, dh, newman, filt, xf, wave_on, sampled, noise_s,
     """The held parts of step j of the block: wave motion and drift, the measurement, the filtered
     eta_c (and its cos, sin) and the bias noise w_b (rows of ``v``)."""
     meas, wf, eta_c, w_b = v[R_MEAS, :3], v[R_WF, :3], v[R_ETAC, :3], v[R_WB, :3]
-    wave_step(wv[0], wv[1], wv[2], dh, newman, x, ws, sc, v[R_WOUT, :11], wf, v[R_DRIFT, :3])
+    c, s = np.cos(x[2]), np.sin(x[2])
+    v[R_CS0, 0], v[R_CS0, 1], v[R_CS0, 2] = c, s, x[2]
+    wave_step(wv[0], wv[1], wv[2], dh, newman, x, c, s, ws, sc, v[R_WOUT, :11], wf, v[R_DRIFT, :3])
     sample = j < noise_s.shape[0]
     sq = 1.0 / np.sqrt(dt)
     nstd = filt[4]

@@ -177,7 +177,7 @@ def _advance_newman(ws, amp, dx, dy, ds, out):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def wave_step(tab, pos, amp, dh, newman, x, ws, sc, out, wf, drift):
+def wave_step(tab, pos, amp, dh, newman, x, c, s, ws, sc, out, wf, drift):
     """Wave-frequency motion eta_WF (earth axes for x, y) and the wave drift (body) at t_k.
 
     eta_WF,i = sum_k zeta_k Im(H_ik(beta_k) exp(j theta_k)), theta_k = w_k t + phi_k - k_k (x cos Psi_k
@@ -185,7 +185,7 @@ def wave_step(tab, pos, amp, dh, newman, x, ws, sc, out, wf, drift):
     wave field's periodic heading grid. The drift is the mean drift sum_k zeta_k^2 D_k, or with
     ``newman`` Newman's slowly varying drift Re[(sum_j zeta_j D_j e^{j theta_j})
     conj(sum_k zeta_k e^{j theta_k})] (Newman 1974). ``tab``, ``pos``, ``amp``, ``dh`` are the Plant's
-    w_tab, w_pos, w_amp, w_dh; ``out`` is scratch of length 11.
+    w_tab, w_pos, w_amp, w_dh; c, s = cos, sin of psi = x[2]; ``out`` is scratch of length 11.
     """
     for i in range(3):
         wf[i] = drift[i] = 0.0
@@ -206,7 +206,6 @@ def wave_step(tab, pos, amp, dh, newman, x, ws, sc, out, wf, drift):
         _advance(ws, dx, dy, ds, out)
         for i in range(3):
             drift[i] = sc[SC_D + i] - ds * sc[SC_DS + i]
-    c, s = np.cos(x[2]), np.sin(x[2])
     wf[0] = c * out[0] - s * out[1]
     wf[1] = s * out[0] + c * out[1]
     wf[2] = out[2]

@@ -358,7 +358,8 @@ def test_compiled_wave_step_matches_direct_interpolation_along_a_wandering_headi
     wave_init(pl, x, 0.0, dt, ws, sc)
     for k in range(steps):
         x[0], x[1], x[2] = 0.3 * np.sin(0.01 * k), -0.2 + 1e-4 * k, psi[k]
-        wave_step(pl.w_tab, pl.w_pos, pl.w_amp, pl.w_dh, pl.w_newman, x, ws, sc, out, wf, drift)
+        wave_step(pl.w_tab, pl.w_pos, pl.w_amp, pl.w_dh, pl.w_newman, x, np.cos(x[2]), np.sin(x[2]), ws, sc,
+                  out, wf, drift)
         t = k * dt
         want_wf = wave_frequency_motion(field, t, x)
         want_d = newman_drift(field, t, x[2], x[0], x[1]) if newman else mean_drift(field, x[2])
