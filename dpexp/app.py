@@ -53,14 +53,14 @@ def run_point(cfg: DictConfig, run_dir: Path, overrides: list[str], progress: bo
         return "failed", {}, False
 
 
-GRID_BATCH = 32  # points integrated together (threads over all cores) before their files are written
+GRID_BATCH = 32  # finished points per update of the grid's metrics.csv
 
 
 def _grid(cfg: DictConfig, job_dir: Path, overrides: list[str]) -> dict:
     """A batched grid inside one job: every point in its own directory, metrics.csv beside them.
 
-    Points whose run.h5 exists from the same config are reused; the others are integrated in batches
-    of GRID_BATCH in parallel threads (dpexp.engine.integrate_many).
+    Points whose run.h5 exists from the same config are reused; the others stream through parallel
+    threads (dpexp.runner.run_many), metrics.csv updated every GRID_BATCH finished points.
     """
     from tqdm import tqdm
 
@@ -89,14 +89,14 @@ def _grid(cfg: DictConfig, job_dir: Path, overrides: list[str]) -> dict:
     if done:
         update_table(job_dir, *done)
     with tqdm(total=len(todo), desc=f"dpexp grid {cfg.grid.name}", unit="run", delay=2.0) as bar:
-        for start in range(0, len(todo), GRID_BATCH):
-            chunk = todo[start:start + GRID_BATCH]
-            batch = [(points[i][1], job_dir / str(i), [*overrides, *points[i][0]]) for i in chunk]
-            rows = []
-            for j, result in run_many(batch):
-                rows.append(row(chunk[j], result.status, result.metrics))
-                bar.update(1)
-            update_table(job_dir, *rows)
+        batch = ((points[i][1], job_dir / str(i), [*overrides, *points[i][0]]) for i in todo)
+        rows = []
+        for j, result in run_many(batch):
+            rows.append(row(todo[j], result.status, result.metrics))
+            bar.update(1)
+            if len(rows) == GRID_BATCH or j == len(todo) - 1:
+                update_table(job_dir, *rows)
+                rows = []
     print(f"dpexp: grid {cfg.grid.name}: {len(points)} runs {counts} ({len(points) - len(todo)} reused); "
           f"table {job_dir / 'metrics.csv'}")
     import pandas as pd

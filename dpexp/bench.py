@@ -8,7 +8,7 @@ notch), the proposed law, dt = 0.05 s, log_dt = 0.5 s.
 * reference: the numpy per-step loop (dpexp.reference) on 100 s, scaled linearly to 1000 s, and the
   ratio to the compiled 1000 s run.
 * grid: 16, 64 and 256 gain points (controller.K2_scale from 0.5 to 2) of 1000 s through
-  the grid path of ``dpexp run grid=...`` (dpexp.runner.run_many: engine.integrate_many in threads,
+  the grid path of ``dpexp run grid=...`` (dpexp.runner.run_many: engine.integrate_iter in threads,
   run.h5 and metrics.json written into a temporary directory; runs per second, files included).
 * hydra: ``dpexp run -m`` of 8 short jobs against 1 job (subprocesses): the marginal cost per job.
 * compile: the first run in a fresh process with an empty NUMBA_CACHE_DIR, then with that cache.
@@ -60,7 +60,12 @@ def bench_single() -> dict:
     for duration, repeats in ((250, 15), (1000, 9), (4000, 5)):
         prob = prepare(_config(duration))[1]
         eng.integrate(prob)  # warm-up
-        wall = _median(lambda p=prob: eng.integrate(p), repeats)
+
+        def one(p=prob):
+            eng.run_noise.cache_clear()  # a single run draws its noise: timed
+            eng.integrate(p)
+
+        wall = _median(one, repeats)
         out[str(duration)] = {"wall_s": wall, "sim_s_per_wall_s": duration / wall, "repeats": repeats}
     return out
 
@@ -79,14 +84,13 @@ def bench_reference(compiled_1000: float) -> dict:
 
 def run_grid(n: int, duration: float, root: Path | None, workers: int | None = None) -> float:
     """n K2_scale points of one ship and sea through the grid path of ``dpexp run grid=...``
-    (dpexp.runner.run_many: validate, prepare, engine.integrate_many in threads, finish, write run.h5 and
-    metrics.json in batches of dpexp.app.GRID_BATCH) when ``root`` is given; without ``root`` the same
-    minus the files. Returns the wall time."""
+    (dpexp.runner.run_many: validate, prepare, engine.integrate_iter in threads, finish, write run.h5
+    and metrics.json while the threads go on) when ``root`` is given; without ``root`` the same minus
+    the files. Returns the wall time."""
     from omegaconf import OmegaConf
 
     from dpexp import compose
     from dpexp import engine as eng
-    from dpexp.app import GRID_BATCH
     from dpexp.runner import finish, prepare, run_many
     from dpexp.validation import validate
 
@@ -96,16 +100,14 @@ def run_grid(n: int, duration: float, root: Path | None, workers: int | None = N
     for i, scale in enumerate(np.linspace(0.5, 2.0, n)):
         cfg = {**base, "controller": {**base["controller"], "K2_scale": float(scale)}}
         points.append((cfg, (root or Path()) / str(i), [f"controller.K2_scale={scale}"]))
-    for start in range(0, n, GRID_BATCH):
-        chunk = points[start:start + GRID_BATCH]
-        if root is not None:
-            for _ in run_many(chunk, workers):
-                pass
-        else:
-            prepared = [prepare(validate(cfg)) for cfg, _, _ in chunk]
-            trajs = eng.integrate_many([prob for _, prob in prepared], workers)
-            for (eff, prob), traj in zip(prepared, trajs, strict=True):
-                finish(eff, prob, traj)
+    if root is not None:
+        for _ in run_many(points, workers):
+            pass
+    else:
+        prepared = [prepare(validate(cfg)) for cfg, _, _ in points]
+        trajs = eng.integrate_iter((prob for _, prob in prepared), workers)
+        for (eff, prob), traj in zip(prepared, trajs, strict=True):
+            finish(eff, prob, traj)
     return time.perf_counter() - t
 
 

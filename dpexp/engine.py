@@ -15,8 +15,10 @@ from __future__ import annotations
 import hashlib
 import os
 import sys
-from collections.abc import Callable, Iterator, Sequence
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from functools import lru_cache
 from pathlib import Path
 from typing import NamedTuple
 
@@ -257,11 +259,13 @@ def _filter(filt, xf, meas, out, new):
 
 @njit(cache=True, inline="always")
 def _healthy(x, max_pos, max_vel):
+    """Every state finite (x * 0 is 0 for a finite x, NaN otherwise: one vectorisable sum) and the
+    position and velocity within their limits."""
+    nan = 0.0
     for i in range(x.shape[0]):
-        if not np.isfinite(x[i]):
-            return False
-    return (abs(x[0]) <= max_pos and abs(x[1]) <= max_pos and abs(x[3]) <= max_vel and abs(x[4]) <= max_vel
-            and abs(x[5]) <= max_vel)
+        nan += x[i] * 0.0
+    return (nan == 0.0 and abs(x[0]) <= max_pos and abs(x[1]) <= max_pos and abs(x[3]) <= max_vel
+            and abs(x[4]) <= max_vel and abs(x[5]) <= max_vel)
 
 
 def _key_cache_on_sources(dispatcher, modules) -> bool:
@@ -282,6 +286,7 @@ def _key_cache_on_sources(dispatcher, modules) -> bool:
 KERNEL_MODULES = (sys.modules[__name__], kernels, kernels_waves, borrow_module)
 CACHE_KEYED = _key_cache_on_sources(run_block, KERNEL_MODULES)
 
+AHEAD = 4  # runs per thread submitted ahead of the one a caller of integrate_iter waits for
 BLOCK = 4096  # steps per compiled call: noise is drawn per block, so memory stays flat
 
 
@@ -301,6 +306,36 @@ def noise_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator, 
     """Independent generators for sensor noise, bias noise and the wave draw, from sim.seed."""
     seqs = np.random.SeedSequence(seed).spawn(3)
     return tuple(np.random.default_rng(s) for s in seqs)
+
+
+NOISE_CACHE_STEPS = 100_000  # runs up to this many steps keep their noise (2 x 2.4 MB) for reuse
+
+
+def noise_blocks(seed: int, n_steps: int) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """The standard normal draws (sensor, bias) of each block of BLOCK steps, in order.
+
+    A generator fills its output sequentially, so drawing per block or all at once gives the same
+    numbers. Runs of up to NOISE_CACHE_STEPS steps take them from :func:`run_noise`, cached: the points
+    of a gain grid share sim.seed and hence their noise. Longer runs draw per block (flat memory).
+    """
+    if n_steps <= NOISE_CACHE_STEPS:
+        noise_s, noise_b = run_noise(seed, n_steps)
+        for k0 in range(0, n_steps, BLOCK):
+            yield noise_s[k0:k0 + BLOCK], noise_b[k0:k0 + BLOCK]
+        return
+    rng_s, rng_b, _ = noise_streams(seed)
+    for k0 in range(0, n_steps, BLOCK):
+        k1 = min(k0 + BLOCK, n_steps)
+        yield rng_s.standard_normal((k1 - k0, 3)), rng_b.standard_normal((k1 - k0, 3))
+
+
+@lru_cache(maxsize=4)
+def run_noise(seed: int, n_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """All the (sensor, bias) standard normal draws of a run (read-only; cached)."""
+    rng_s, rng_b, _ = noise_streams(seed)
+    noise_s, noise_b = rng_s.standard_normal((n_steps, 3)), rng_b.standard_normal((n_steps, 3))
+    noise_s.flags.writeable = noise_b.flags.writeable = False
+    return noise_s, noise_b
 
 
 def workspace(problem) -> tuple[np.ndarray, np.ndarray]:
@@ -328,12 +363,10 @@ def integrate(problem, progress: Callable[[int], None] | None = None) -> Traject
     x, xf, acc = p.x0.copy(), p.xf0.copy(), np.zeros(A_SIZE)
     work, wstate = workspace(p)
     iw2 = 1.0 / (p.widths * p.widths)
-    rng_s, rng_b, _ = noise_streams(p.seed)
     status, done = STATUS_OK, 0
-    for k0 in range(0, p.n_steps, BLOCK):
+    for k0, (noise_s, noise_b) in zip(range(0, p.n_steps, BLOCK), noise_blocks(p.seed, p.n_steps),
+                                      strict=True):
         k1 = min(k0 + BLOCK, p.n_steps)
-        noise_s = rng_s.standard_normal((k1 - k0, 3))
-        noise_b = rng_b.standard_normal((k1 - k0, 3))
         status, done = run_block(k0, k1, p.n_steps, p.log_every, p.dt, x, xf, acc, noise_s, noise_b, log,
                                  log_theta, work, wstate, p.plant, p.sens, p.ctl, p.centers, iw2, p.eta_d,
                                  p.band, p.max_pos, p.max_vel)
@@ -353,27 +386,33 @@ def integrate_many(problems: Sequence, workers: int | None = None) -> list[Traje
     return list(integrate_iter(problems, workers))
 
 
-def integrate_iter(problems: Sequence, workers: int | None = None) -> Iterator[Trajectory]:
+def integrate_iter(problems: Iterable, workers: int | None = None) -> Iterator[Trajectory]:
     """Integrate independent problems in parallel threads, yielding each trajectory in order as soon as
     it is done, while the threads go on with the next ones (so a caller can write files meanwhile).
 
     ``run_block`` is compiled with ``nogil=True``, so threads run the compiled loops on all cores in one
     process; each run draws its own noise from its own seed, so every trajectory is bit-identical to
-    ``integrate(problem)`` whatever the number of workers.
+    ``integrate(problem)`` whatever the number of workers. At most AHEAD runs per thread are in flight
+    or done but not yet taken, so memory stays bounded for any number of problems.
 
     Parameters
     ----------
-    problems : sequence of Problem
-        The runs, e.g. the gain points of one ship and sea.
+    problems : iterable of Problem
+        The runs, e.g. the gain points of one ship and sea (taken lazily).
     workers : int, optional
-        Number of threads (default: the CPUs this process may use, at most len(problems)).
+        Number of threads (default: the CPUs this process may use).
     """
-    problems = list(problems)
     if workers is None:
         workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-    workers = max(1, min(int(workers), len(problems)))
+    workers = max(1, int(workers))
     if workers == 1:
         yield from (integrate(p) for p in problems)
         return
     with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="dpexp-integrate") as pool:
-        yield from pool.map(integrate, problems)
+        pending: deque = deque()
+        for prob in problems:
+            pending.append(pool.submit(integrate, prob))
+            if len(pending) >= AHEAD * workers:
+                yield pending.popleft().result()
+        while pending:
+            yield pending.popleft().result()

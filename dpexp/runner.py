@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+from collections import deque
+from collections.abc import Iterable
 from dataclasses import replace
 from functools import lru_cache
 from pathlib import Path
@@ -196,15 +198,21 @@ def write_result(run_dir: Path, result: RunResult, compression: str = "none") ->
     write_metrics(run_dir / "metrics.json", result.metrics, units, result.status, result.overrides)
 
 
-def run_many(points: list[tuple[DictConfig, Path, list[str]]], workers: int | None = None):
-    """Simulate a batch of (config, run_dir, overrides) in parallel threads and write each run's files;
-    yields (index, RunResult) as the batch's runs are written, in order. The files of one run are
-    written while the threads integrate the next (dpexp.engine.integrate_iter)."""
-    typed = [validate(cfg) for cfg, _, _ in points]
-    prepared = [prepare(t) for t in typed]
-    trajs = eng.integrate_iter([prob for _, prob in prepared], workers)
-    for i, ((cfg, run_dir, overrides), (eff, prob), traj) in enumerate(zip(points, prepared, trajs,
-                                                                           strict=True)):
+def run_many(points: Iterable[tuple[DictConfig, Path, list[str]]], workers: int | None = None):
+    """Simulate (config, run_dir, overrides) points in parallel threads and write each run's files;
+    yields (index, RunResult) in order as each run is written. Points are validated and prepared as the
+    threads need them, and one run's files are written while the threads integrate the next ones
+    (dpexp.engine.integrate_iter), so any number of points streams through bounded memory."""
+    queue: deque = deque()
+
+    def problems():
+        for cfg, run_dir, overrides in points:
+            eff, prob = prepare(validate(cfg))
+            queue.append((cfg, run_dir, overrides, eff, prob))
+            yield prob
+
+    for i, traj in enumerate(eng.integrate_iter(problems(), workers)):
+        cfg, run_dir, overrides, eff, prob = queue.popleft()
         result = finish(eff, prob, traj, config_text(cfg), overrides)
         write_result(run_dir, result, eff.store.compression)
         yield i, result
