@@ -130,3 +130,17 @@ def test_compiled_loop_cache_is_keyed_on_every_kernel_source():
     assert names == ["borrow.py", "engine.py", "kernels.py", "kernels_waves.py"]
     digest = hashlib.sha256(b"".join(Path(m.__file__).read_bytes() for m in eng.KERNEL_MODULES)).hexdigest()
     assert eng.run_block._cache._cache_file._source_stamp == digest
+
+
+def test_cached_run_noise_equals_the_per_block_draws(monkeypatch):
+    """Short runs take their noise from one cached draw, long ones draw per block: the same numbers."""
+    from dpexp import engine as eng
+
+    n = 2 * eng.BLOCK + 123
+    cached = [np.concatenate(part) for part in zip(*eng.noise_blocks(7, n), strict=True)]
+    monkeypatch.setattr(eng, "NOISE_CACHE_STEPS", 0)
+    drawn = [np.concatenate(part) for part in zip(*eng.noise_blocks(7, n), strict=True)]
+    assert cached[0].shape == (n, 3)
+    for a, b in zip(cached, drawn, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(cached[0], cached[1])  # sensor and bias streams are independent
