@@ -10,7 +10,8 @@ notch), the proposed law, dt = 0.05 s, log_dt = 0.5 s.
 * grid: 16, 64 and 256 gain points (controller.K2_scale from 0.5 to 2) of 1000 s through
   the grid path of ``dpexp run grid=...`` (dpexp.runner.run_many: engine.integrate_iter in threads,
   run.h5 and metrics.json written into a temporary directory; runs per second, files included).
-* hydra: ``dpexp run -m`` of 8 short jobs against 1 job (subprocesses): the marginal cost per job.
+* hydra: ``dpexp run -m`` of 8 short jobs against 1 job (subprocesses): the marginal cost per job, beside
+  the same multirun of a no-op Hydra app on dpexp's config (Hydra's own per-job cost).
 * compile: the first run in a fresh process with an empty NUMBA_CACHE_DIR, then with that cache.
 * memory: peak resident memory (ru_maxrss) of a process running one 1000 s and one 20,000 s run.
 """
@@ -126,28 +127,51 @@ def bench_grid() -> dict:
     return out
 
 
-def _cli(args: list[str], env: dict | None = None) -> float:
+def _wall(cmd: list[str]) -> float:
     t = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "dpexp.cli", *args], check=True, capture_output=True, env=env)
+    subprocess.run(cmd, check=True, capture_output=True)
     return time.perf_counter() - t
 
 
+_NOOP_APP = """import hydra
+
+
+@hydra.main(version_base="1.3", config_path={conf!r}, config_name="config")
+def main(cfg):
+    return None
+
+
+main()
+"""
+
+
 def bench_hydra(n: int = 8) -> dict:
-    """Marginal cost per job of ``dpexp run -m`` (N jobs vs 1 job) against one in-process run."""
+    """Per-job cost of ``dpexp run -m`` (N jobs against 1 job, subprocesses), beside the same multirun of
+    a Hydra app that composes dpexp's config and does nothing (Hydra's own per-job cost: composing each
+    job twice, its .hydra files and logging) and one run in-process (a fresh seed each: wave draw
+    included)."""
     from dpexp import compose, simulate
 
     short = ["sea=state3", "sim.duration=20", "sim.log_dt=1"]
+    seeds = ",".join(str(s) for s in range(n))
     with tempfile.TemporaryDirectory(prefix="dpexp-bench-") as tmp:
-        seeds = ",".join(str(s) for s in range(n))
-        one = _median(lambda: _cli(["run", "-m", *short, "sim.seed=0",
-                                    f"hydra.sweep.dir={tempfile.mkdtemp(dir=tmp)}"]), 2)
-        many = _median(lambda: _cli(["run", "-m", *short, f"sim.seed={seeds}",
-                                     f"hydra.sweep.dir={tempfile.mkdtemp(dir=tmp)}"]), 2)
+        noop = Path(tmp) / "noop_app.py"
+        noop.write_text(_NOOP_APP.format(conf=str(Path(__file__).parent / "conf")))
+        apps = {"dpexp": [sys.executable, "-m", "dpexp.cli", "run", "-m"],
+                "noop": [sys.executable, str(noop), "-m", "~hydra.callbacks.sweep_table"]}
+        out = {}
+        for name, cmd in apps.items():
+            for jobs, sweep in ((1, "0"), (n, seeds)):
+                out[f"{name}_{jobs}"] = _median(lambda c=cmd, sw=sweep: _wall(
+                    [*c, *short, f"sim.seed={sw}", f"hydra.sweep.dir={tempfile.mkdtemp(dir=tmp)}"]), 2)
+    fresh = iter(range(1000, 2000))
     simulate(compose(short))
-    inproc = _median(lambda: simulate(compose(short)), 5)
-    per_job = (many - one) / (n - 1)
-    return {"jobs": n, "multirun_1_s": one, f"multirun_{n}_s": many, "per_job_s": per_job,
-            "in_process_run_s": inproc, "overhead_per_job_s": per_job - inproc}
+    inproc = _median(lambda: simulate(compose([*short, f"sim.seed={next(fresh)}"])), 5)
+    per_job = (out[f"dpexp_{n}"] - out["dpexp_1"]) / (n - 1)
+    own = (out[f"noop_{n}"] - out["noop_1"]) / (n - 1)
+    return {"jobs": n, **{f"multirun_{k}_s": v for k, v in out.items()}, "per_job_s": per_job,
+            "hydra_own_per_job_s": own, "dpexp_adds_per_job_s": per_job - own,
+            "in_process_run_s": inproc}
 
 
 _TIMED = """
@@ -209,7 +233,10 @@ def table(r: dict) -> str:
         lines.append(_row(f"grid {n} x 1000 s", f"{v['wall_s']:.2f} s",
                           f"{v['runs_per_s']:.1f} runs per s (integrate_many, {files})"))
     lines.append(_row("hydra multirun, per job", f"{h['per_job_s']:.3f} s",
-                      f"(8 jobs - 1 job)/7; in-process run {h['in_process_run_s']:.3f} s"))
+                      f"(8 jobs - 1 job)/7; Hydra's own (no-op app, same config) "
+                      f"{h['hydra_own_per_job_s']:.3f} s"))
+    lines.append(_row("  dpexp adds per job", f"{h['dpexp_adds_per_job_s']:.3f} s",
+                      f"the run and its files; the same run in-process {h['in_process_run_s']:.3f} s"))
     lines.append(_row("first run, empty numba cache", f"{c['first_run_empty_cache_s']:.1f} s",
                       "compile of the kernels, fresh process"))
     lines.append(_row("first run, cached", f"{c['first_run_cached_s']:.2f} s",
