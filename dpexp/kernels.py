@@ -109,7 +109,7 @@ def law(ctl, centers, iw2, eta, c, s, x, dx, eta_d, w):
     tau (eq. 23), h_r (eq. 24), delta_hat_dot (eq. 25), theta_dot with dead zone (eq. 26); the baseline
     (eqs. 36-37) drops the dead zone and h_r. ``eta`` is the position the law sees, c, s = cos, sin of
     eta[2]; nu = x[3:6], theta = x[9:9+3l] (row-major (3, l)), delta_hat = x[9+3l]; ``iw2`` = 1/h_j^2;
-    ``ctl`` layout: dpexp.engine.C_*; alpha1_dot goes to w[W_A1D:], beta to w[W_BETA:].
+    ``ctl`` layout: dpexp.loop.C_*; alpha1_dot goes to w[W_A1D:], beta to w[W_BETA:].
     """
     kind = int(ctl[0])
     if kind == LAW_OPEN:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dpexp.engine import A_ABS, A_ABS_OUT, A_ENERGY, A_T_OUT
+from dpexp.loop import A_ABS, A_ABS_OUT, A_ENERGY, A_T_OUT
 
 AXES = ("north", "east", "yaw")
 DOFS = ("surge", "sway", "yaw")
@@ -36,7 +36,7 @@ def compute_metrics(acc: np.ndarray, steps: int, dt: float, theta: np.ndarray | 
     Parameters
     ----------
     acc : ndarray
-        The engine's accumulators (dpexp.engine.A_*).
+        The engine's accumulators (dpexp.loop.A_*).
     steps, dt :
         Steps integrated and the step (s); the simulated horizon is steps * dt.
     theta : ndarray (3, l) or None

@@ -131,7 +131,7 @@ def _sensors(cfg: Config, waves_on: bool) -> tuple[Sensors, np.ndarray]:
 
 
 def controller_vector(ctl) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The law's parameters in the engine's layout (dpexp.engine.C_*, then the RBF data of
+    """The law's parameters in the engine's layout (dpexp.loop.C_*, then the RBF data of
     :func:`rbf_vector`), centres (l, 6) and widths (l,)."""
     vec = np.zeros(22)
     vec[0] = LAWS[ctl.name]

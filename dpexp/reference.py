@@ -1,6 +1,6 @@
 """A plain numpy implementation of the closed loop, step by step: the oracle of the compiled engine.
 
-The same loop as :mod:`dpexp.engine` (README physics), the same fixed-step RK4, the same
+The same loop as :mod:`dpexp.loop` (README physics), the same fixed-step RK4, the same
 held measurement, bias noise and wave terms, and the same random numbers (engine.noise_streams, drawn in
 blocks of engine.BLOCK steps), but every term comes from the numpy modules: dpexp.vessel (the
 low-frequency model), dpexp.control.proposed (the law, Hu et al. 2019, eqs. 10-26), dpexp.environment
@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dpexp import engine as eng
+from dpexp import loop as lay
 from dpexp.control import open_loop
 from dpexp.control.baseline import baseline
 from dpexp.control.proposed import NNLaw, update
@@ -108,22 +109,22 @@ def _rhs(lp: _Loop, x: np.ndarray, eta_law: np.ndarray, w_b: np.ndarray, drift: 
 
 def _log(row: np.ndarray, x, meas, eta_c, wf, parts, n_l: int) -> None:
     tau, a1d, d, bias, drift, wind, current, cross = parts
-    for col, v in ((eng.L_ETA, x[:3]), (eng.L_NU, x[3:6]), (eng.L_MEAS, meas), (eng.L_ETAC, eta_c),
-                   (eng.L_NUC, x[3:6]), (eng.L_A1D, a1d), (eng.L_TAU, tau), (eng.L_DIST, d),
-                   (eng.L_BIAS, bias), (eng.L_DRIFT, drift), (eng.L_WIND, wind), (eng.L_CUR, current),
-                   (eng.L_XFLOW, cross), (eng.L_WF, wf)):
+    for col, v in ((lay.L_ETA, x[:3]), (lay.L_NU, x[3:6]), (lay.L_MEAS, meas), (lay.L_ETAC, eta_c),
+                   (lay.L_NUC, x[3:6]), (lay.L_A1D, a1d), (lay.L_TAU, tau), (lay.L_DIST, d),
+                   (lay.L_BIAS, bias), (lay.L_DRIFT, drift), (lay.L_WIND, wind), (lay.L_CUR, current),
+                   (lay.L_XFLOW, cross), (lay.L_WF, wf)):
         row[col:col + 3] = v
-    row[eng.L_DELTA] = x[9 + 3 * n_l]
+    row[lay.L_DELTA] = x[9 + 3 * n_l]
 
 
 def _accumulate(acc, x, tau, eta_d, band, t, dt) -> None:
     e = x[:3] - eta_d
     e[2] = wrap(e[2])
-    acc[eng.A_ABS:eng.A_ABS + 3] += np.abs(e) * dt
-    acc[eng.A_ENERGY:eng.A_ENERGY + 3] += tau * tau * dt
+    acc[lay.A_ABS:lay.A_ABS + 3] += np.abs(e) * dt
+    acc[lay.A_ENERGY:lay.A_ENERGY + 3] += tau * tau * dt
     if np.any(np.abs(e) > band):
-        acc[eng.A_T_OUT] = t + dt
-        acc[eng.A_ABS_OUT:eng.A_ABS_OUT + 3] = acc[eng.A_ABS:eng.A_ABS + 3]
+        acc[lay.A_T_OUT] = t + dt
+        acc[lay.A_ABS_OUT:lay.A_ABS_OUT + 3] = acc[lay.A_ABS:lay.A_ABS + 3]
 
 
 def integrate_reference(cfg: Config, field=None, memory=None) -> eng.Trajectory:
@@ -141,8 +142,8 @@ def integrate_reference(cfg: Config, field=None, memory=None) -> eng.Trajectory:
     sampled = bool(len(Bd) > 0 or np.any(std > 0) or wave_on)
     xf = [np.linalg.solve(np.eye(len(Bd)) - Ad, Bd * u) for u in prob.x0[:3]] if len(Bd) else []
     n_log = n_steps // every + 1
-    log, theta = np.full((n_log, eng.L_SIZE), np.nan), np.full((n_log, 3, len(prob.widths)), np.nan)
-    x, acc = prob.x0.copy(), np.zeros(eng.A_SIZE)
+    log, theta = np.full((n_log, lay.L_SIZE), np.nan), np.full((n_log, 3, len(prob.widths)), np.nan)
+    x, acc = prob.x0.copy(), np.zeros(lay.A_SIZE)
     rng_s, rng_b, _ = eng.noise_streams(cfg.sim.seed)
     status, done = "ok", n_steps
     noise_s = noise_b = np.zeros((0, 3))

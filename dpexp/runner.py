@@ -13,6 +13,7 @@ import numpy as np
 from omegaconf import DictConfig
 
 from dpexp import engine as eng
+from dpexp import loop as lp
 from dpexp.metrics import UNITS as METRIC_UNITS
 from dpexp.metrics import compute_metrics
 from dpexp.problem import Problem, build_problem
@@ -32,12 +33,12 @@ UNITS = {
     "waves/phase": "rad",
 }
 _COLUMNS = {
-    "eta": eng.L_ETA, "nu": eng.L_NU, "eta_measured": eng.L_MEAS, "controller/eta": eng.L_ETAC,
-    "controller/nu": eng.L_NUC, "controller/alpha1_dot": eng.L_A1D, "tau": eng.L_TAU,
-    "disturbance": eng.L_DIST,
-    "disturbance_parts/bias": eng.L_BIAS, "disturbance_parts/drift": eng.L_DRIFT,
-    "disturbance_parts/wind": eng.L_WIND, "disturbance_parts/current": eng.L_CUR,
-    "disturbance_parts/crossflow": eng.L_XFLOW, "eta_wf": eng.L_WF,
+    "eta": lp.L_ETA, "nu": lp.L_NU, "eta_measured": lp.L_MEAS, "controller/eta": lp.L_ETAC,
+    "controller/nu": lp.L_NUC, "controller/alpha1_dot": lp.L_A1D, "tau": lp.L_TAU,
+    "disturbance": lp.L_DIST,
+    "disturbance_parts/bias": lp.L_BIAS, "disturbance_parts/drift": lp.L_DRIFT,
+    "disturbance_parts/wind": lp.L_WIND, "disturbance_parts/current": lp.L_CUR,
+    "disturbance_parts/crossflow": lp.L_XFLOW, "eta_wf": lp.L_WF,
 }
 
 
@@ -111,7 +112,7 @@ def _signals(cfg: Config, prob: Problem, traj: eng.Trajectory) -> dict[str, np.n
         sig["controller/rbf_centers"] = prob.centers
         sig["controller/rbf_widths"] = prob.widths
     if isinstance(cfg.controller, ProposedConfig):
-        sig["controller/delta_hat"] = traj.log[:, eng.L_DELTA].copy()
+        sig["controller/delta_hat"] = traj.log[:, lp.L_DELTA].copy()
     if prob.waves is not None:
         c = prob.waves.components
         for name in ("omega", "direction", "amplitude", "phase"):

@@ -123,13 +123,13 @@ def test_compiled_loop_cache_is_keyed_on_every_kernel_source():
     import hashlib
     from pathlib import Path
 
-    from dpexp import engine as eng
+    from dpexp import loop
 
-    assert eng.CACHE_KEYED
-    names = sorted(Path(m.__file__).name for m in eng.KERNEL_MODULES)
-    assert names == ["borrow.py", "engine.py", "kernels.py", "kernels_waves.py"]
-    digest = hashlib.sha256(b"".join(Path(m.__file__).read_bytes() for m in eng.KERNEL_MODULES)).hexdigest()
-    assert eng.run_block._cache._cache_file._source_stamp == digest
+    assert loop.CACHE_KEYED
+    names = sorted(Path(m.__file__).name for m in loop.KERNEL_MODULES)
+    assert names == ["borrow.py", "kernels.py", "kernels_waves.py", "loop.py"]
+    digest = hashlib.sha256(b"".join(Path(m.__file__).read_bytes() for m in loop.KERNEL_MODULES)).hexdigest()
+    assert loop.run_block._cache._cache_file._source_stamp == digest
 
 
 def test_cached_run_noise_equals_the_per_block_draws(monkeypatch):
