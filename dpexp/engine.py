@@ -71,11 +71,13 @@ def run_noise(seed: int, n_steps: int) -> tuple[np.ndarray, np.ndarray]:
     return noise_s, noise_b
 
 
-def workspace(problem) -> tuple[np.ndarray, np.ndarray]:
-    """The scratch arrays of one run: rows R_* of a common width, and the wave state (WS_ROWS, K)."""
+def workspace(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The scratch arrays of one run: rows R_* of a common width, and the wave state (WS_ROWS, K) and
+    phasors (2, K)."""
     p = problem
     width = max(p.x0.shape[0], W_BETA + p.widths.shape[0], 11, SC_SIZE, p.xf0.shape[1])
-    return np.zeros((R_ROWS, width)), np.zeros((WS_ROWS, p.plant.w_omega.shape[0]))
+    k = p.plant.w_omega.shape[0]
+    return np.zeros((R_ROWS, width)), np.zeros((WS_ROWS, k)), np.zeros((2, k))
 
 
 def integrate(problem, progress: Callable[[int], None] | None = None) -> Trajectory:
@@ -94,15 +96,15 @@ def integrate(problem, progress: Callable[[int], None] | None = None) -> Traject
     log = np.full((n_log, L_SIZE), np.nan)
     log_theta = np.full((n_log, 3, n_l), np.nan)
     x, xf, acc = p.x0.copy(), p.xf0.copy(), np.zeros(A_SIZE)
-    work, wstate = workspace(p)
+    work, wstate, wphase = workspace(p)
     iw2 = 1.0 / (p.widths * p.widths)
     status, done = STATUS_OK, 0
     for k0, (noise_s, noise_b) in zip(range(0, p.n_steps, BLOCK), noise_blocks(p.seed, p.n_steps),
                                       strict=True):
         k1 = min(k0 + BLOCK, p.n_steps)
         status, done = run_block(k0, k1, p.n_steps, p.log_every, p.dt, x, xf, acc, noise_s, noise_b, log,
-                                 log_theta, work, wstate, p.plant, p.sens, p.ctl, p.centers, iw2, p.eta_d,
-                                 p.band, p.max_pos, p.max_vel)
+                                 log_theta, work, wstate, wphase, p.plant, p.sens, p.ctl, p.centers, iw2,
+                                 p.eta_d, p.band, p.max_pos, p.max_vel)
         if progress is not None:
             progress(min(done, p.n_steps))
         if status != STATUS_OK:

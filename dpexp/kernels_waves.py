@@ -3,14 +3,15 @@
 The numpy originals are :func:`dpexp.environment.waves.wave_frequency_motion`, :func:`mean_drift` and
 :func:`newman_drift` (exact trigonometry); :mod:`dpexp.reference` runs them in the same closed loop.
 
-Per-run state is one (WS_ROWS, K) array ``ws`` (structure of arrays, one contiguous row per quantity)
-and a small vector ``sc`` (layout SC_*). The heading interpolation is linear in the grid position
-u_k = Psi_k / dh - psi / dh, and every component's u moves by the same amount as psi changes: with ds
-the shift since a reference heading, the interpolated coefficient is exactly A_k - ds S_k (S_k the
-cell's slope) while ds stays in the component's window, so the per-step work is streaming arithmetic,
-and the mean drift is O(1): sum A - ds sum S. When ds leaves the common window (the intersection of
-all components' windows), only the components that crossed a cell edge are re-interpolated, relative
-to the same reference (:func:`wave_update`); a full refresh resets the reference every grid step.
+Per-run state is one (WS_ROWS, K) array ``ws`` (structure of arrays, one contiguous row per quantity), the
+phasors ``wz`` (2, K) and a small vector ``sc`` (layout SC_*). The heading interpolation is linear in the
+grid position u_k = Psi_k / dh - psi / dh, and every component's u moves by the same amount as psi
+changes: with ds the shift since a reference heading, the interpolated coefficient is exactly A_k - ds S_k
+(S_k the cell's slope) while ds stays in the component's window, so the per-step work is streaming
+arithmetic, and the mean drift is O(1): sum A - ds sum S. When ds leaves the common window (the
+intersection of all components' windows), only the components that crossed a cell edge are
+re-interpolated, relative to the same reference (:func:`wave_update`); a full refresh resets the reference
+every grid step.
 """
 
 from __future__ import annotations
@@ -18,13 +19,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-# Rows of ``ws``: phasor exp(j theta_k), per-step rotation exp(j w_k dt), k_k cos Psi_k, k_k sin Psi_k,
-# then a_k (Re H, Im H) relative to the reference heading (6 rows) and their slopes per grid step (6
-# rows), then the Newman coefficients D_k / a_k (3 rows) and their slopes (3 rows)...
-WS_ZR, WS_ZI, WS_ER, WS_EI, WS_KC, WS_KS = 0, 1, 2, 3, 4, 5
-WS_A, WS_S, WS_N, WS_NS = 6, 12, 18, 21
+# Rows of ``ws``: per-step rotation exp(j w_k dt), k_k cos Psi_k, k_k sin Psi_k, then a_k (Re H, Im H)
+# relative to the reference heading (6 rows) and their slopes per grid step (6 rows), then the Newman
+# coefficients D_k / a_k (3 rows) and their slopes (3 rows)...
+WS_ER, WS_EI, WS_KC, WS_KS, WS_A, WS_S, WS_N, WS_NS = 0, 1, 2, 3, 4, 10, 16, 19
 # ... then each component's window [lo, hi] of ds (2 rows), its mean drift and slope (3 + 3 rows).
-WS_LO, WS_HI, WS_MD, WS_MDS, WS_ROWS = 24, 25, 26, 29, 32
+WS_LO, WS_HI, WS_MD, WS_MDS, WS_ROWS = 22, 23, 24, 27, 30
+# The phasors exp(j theta_k) are a separate (2, K) array ``wz`` (Re, Im): the per-step loop writes
+# only there, so the compiler can vectorise it (one overlap check between ``wz`` and ``ws``).
 # Layout of ``sc``: the reference shift, the common window [lo, hi] of ds, the ship's last x, y, the sum
 # of the mean drift relative to the reference (3) and of its slopes (3).
 SC_REF, SC_LO, SC_HI, SC_X, SC_Y, SC_D, SC_DS, SC_SIZE = 0, 1, 2, 3, 4, 5, 8, 11
@@ -34,12 +36,12 @@ FAST = {"reassoc", "contract"}
 
 
 @njit(cache=True, nogil=True)
-def wave_init(plant, x, t, dt, ws, sc):
+def wave_init(plant, x, t, dt, ws, wz, sc):
     """Exact phasors z_k = exp(j theta_k) at (t, x, y), the rotations exp(j w_k dt), the coefficients."""
     for k in range(plant.w_omega.shape[0]):
         xi = x[0] * plant.w_cos[k] + x[1] * plant.w_sin[k]
         th = plant.w_omega[k] * t + plant.w_phase[k] - plant.w_k[k] * xi
-        ws[WS_ZR, k], ws[WS_ZI, k] = np.cos(th), np.sin(th)
+        wz[0, k], wz[1, k] = np.cos(th), np.sin(th)
         ws[WS_ER, k], ws[WS_EI, k] = np.cos(plant.w_omega[k] * dt), np.sin(plant.w_omega[k] * dt)
         ws[WS_KC, k] = plant.w_k[k] * plant.w_cos[k]
         ws[WS_KS, k] = plant.w_k[k] * plant.w_sin[k]
@@ -117,46 +119,43 @@ def _window(ws, sc):
 
 
 @njit(cache=True, inline="always", fastmath=FAST)
-def _turn(zr, zi, er, ei, k, e):
-    """Phasor k turned by exp(-j e) (6th-order series, |e| << 1), returned as (cos, sin) of its phase, and
-    stored advanced by exp(j w_k dt) for the next step."""
+def _turn(ws, wz, k, dx, dy):
+    """Phasor k turned by exp(-j e), e = k_k (dx cos Psi_k + dy sin Psi_k) (6th-order series, |e| << 1),
+    returned as (cos, sin) of its phase, and stored advanced by exp(j w_k dt) for the next step."""
+    e = ws[WS_KC, k] * dx + ws[WS_KS, k] * dy
     e2 = e * e
     cr = 1.0 - e2 * (0.5 - e2 * (1.0 / 24.0 - e2 / 720.0))
     ci = -e * (1.0 - e2 * (1.0 / 6.0 - e2 / 120.0))
-    cs = zr[k] * cr - zi[k] * ci
-    sn = zr[k] * ci + zi[k] * cr
-    zr[k] = cs * er[k] - sn * ei[k]
-    zi[k] = cs * ei[k] + sn * er[k]
+    cs = wz[0, k] * cr - wz[1, k] * ci
+    sn = wz[0, k] * ci + wz[1, k] * cr
+    wz[0, k] = cs * ws[WS_ER, k] - sn * ws[WS_EI, k]
+    wz[1, k] = cs * ws[WS_EI, k] + sn * ws[WS_ER, k]
     return cs, sn
 
 
-@njit(cache=True, nogil=True, fastmath=FAST)
-def _advance(ws, dx, dy, ds, out):
+@njit(cache=True, inline="always", fastmath=FAST)
+def _advance(ws, wz, dx, dy, ds, out):
     """Turn every phasor for the ship's move (dx, dy), sum a_k Im(H_k z_k) into out[0:3], advance by dt.
 
     exp(-j k_k dxi), dxi = dx cos Psi_k + dy sin Psi_k, is a 6th-order series (|k dxi| << 1, error below
     1e-14 per step); wave_init resets the phasors exactly every block. H_k = (A_k - ds S_k) / a_k.
     """
-    zr, zi, er, ei, kc, ks = ws[WS_ZR], ws[WS_ZI], ws[WS_ER], ws[WS_EI], ws[WS_KC], ws[WS_KS]
-    a0, a1, a2, a3, a4, a5 = ws[WS_A], ws[WS_A + 1], ws[WS_A + 2], ws[WS_A + 3], ws[WS_A + 4], ws[WS_A + 5]
-    s0, s1, s2, s3, s4, s5 = ws[WS_S], ws[WS_S + 1], ws[WS_S + 2], ws[WS_S + 3], ws[WS_S + 4], ws[WS_S + 5]
     w0 = w1 = w2 = 0.0
     for k in range(ws.shape[1]):
-        cs, sn = _turn(zr, zi, er, ei, k, kc[k] * dx + ks[k] * dy)
-        w0 += (a0[k] - ds * s0[k]) * sn + (a3[k] - ds * s3[k]) * cs
-        w1 += (a1[k] - ds * s1[k]) * sn + (a4[k] - ds * s4[k]) * cs
-        w2 += (a2[k] - ds * s2[k]) * sn + (a5[k] - ds * s5[k]) * cs
+        cs, sn = _turn(ws, wz, k, dx, dy)
+        w0 += (ws[WS_A, k] - ds * ws[WS_S, k]) * sn + (ws[WS_A + 3, k] - ds * ws[WS_S + 3, k]) * cs
+        w1 += (ws[WS_A + 1, k] - ds * ws[WS_S + 1, k]) * sn + (ws[WS_A + 4, k] - ds * ws[WS_S + 4, k]) * cs
+        w2 += (ws[WS_A + 2, k] - ds * ws[WS_S + 2, k]) * sn + (ws[WS_A + 5, k] - ds * ws[WS_S + 5, k]) * cs
     out[0], out[1], out[2] = w0, w1, w2
 
 
-@njit(cache=True, nogil=True, fastmath=FAST)
-def _advance_newman(ws, amp, dx, dy, ds, out):
+@njit(cache=True, inline="always", fastmath=FAST)
+def _advance_newman(ws, wz, amp, dx, dy, ds, out):
     """:func:`_advance` plus Newman's sums: out[3:9] = Re, Im of sum_j zeta_j D_j e^{j theta_j} (surge,
     sway, yaw), out[9:11] = Re, Im of sum_k zeta_k e^{j theta_k} (Newman 1974)."""
-    zr, zi, er, ei, kc, ks = ws[WS_ZR], ws[WS_ZI], ws[WS_ER], ws[WS_EI], ws[WS_KC], ws[WS_KS]
     w0 = w1 = w2 = ar0 = ai0 = ar1 = ai1 = ar2 = ai2 = br = bi = 0.0
     for k in range(ws.shape[1]):
-        cs, sn = _turn(zr, zi, er, ei, k, kc[k] * dx + ks[k] * dy)
+        cs, sn = _turn(ws, wz, k, dx, dy)
         w0 += (ws[WS_A, k] - ds * ws[WS_S, k]) * sn + (ws[WS_A + 3, k] - ds * ws[WS_S + 3, k]) * cs
         w1 += (ws[WS_A + 1, k] - ds * ws[WS_S + 1, k]) * sn + (ws[WS_A + 4, k] - ds * ws[WS_S + 4, k]) * cs
         w2 += (ws[WS_A + 2, k] - ds * ws[WS_S + 2, k]) * sn + (ws[WS_A + 5, k] - ds * ws[WS_S + 5, k]) * cs
@@ -177,7 +176,7 @@ def _advance_newman(ws, amp, dx, dy, ds, out):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def wave_step(tab, pos, amp, dh, newman, x, c, s, ws, sc, out, wf, drift):
+def wave_step(tab, pos, amp, dh, newman, x, c, s, ws, wz, sc, out, wf, drift):
     """Wave-frequency motion eta_WF (earth axes for x, y) and the wave drift (body) at t_k.
 
     eta_WF,i = sum_k zeta_k Im(H_ik(beta_k) exp(j theta_k)), theta_k = w_k t + phi_k - k_k (x cos Psi_k
@@ -185,7 +184,8 @@ def wave_step(tab, pos, amp, dh, newman, x, c, s, ws, sc, out, wf, drift):
     wave field's periodic heading grid. The drift is the mean drift sum_k zeta_k^2 D_k, or with
     ``newman`` Newman's slowly varying drift Re[(sum_j zeta_j D_j e^{j theta_j})
     conj(sum_k zeta_k e^{j theta_k})] (Newman 1974). ``tab``, ``pos``, ``amp``, ``dh`` are the Plant's
-    w_tab, w_pos, w_amp, w_dh; c, s = cos, sin of psi = x[2]; ``out`` is scratch of length 11.
+    w_tab, w_pos, w_amp, w_dh; c, s = cos, sin of psi = x[2]; ``ws``, ``wz``, ``sc``: the wave state;
+    ``out`` is scratch of length 11.
     """
     for i in range(3):
         wf[i] = drift[i] = 0.0
@@ -199,11 +199,11 @@ def wave_step(tab, pos, amp, dh, newman, x, c, s, ws, sc, out, wf, drift):
     dx, dy = x[0] - sc[SC_X], x[1] - sc[SC_Y]
     sc[SC_X], sc[SC_Y] = x[0], x[1]
     if newman:
-        _advance_newman(ws, amp, dx, dy, ds, out)
+        _advance_newman(ws, wz, amp, dx, dy, ds, out)
         for i in range(3):
             drift[i] = out[3 + 2 * i] * out[9] + out[4 + 2 * i] * out[10]
     else:
-        _advance(ws, dx, dy, ds, out)
+        _advance(ws, wz, dx, dy, ds, out)
         for i in range(3):
             drift[i] = sc[SC_D + i] - ds * sc[SC_DS + i]
     wf[0] = c * out[0] - s * out[1]

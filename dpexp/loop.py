@@ -147,16 +147,17 @@ def _stage(x, k, h, out):
 
 @njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
 def run_block(k0, k1, n_steps, log_every, dt, x, xf, acc, noise_s, noise_b, log, log_theta, work, wstate,
-              plant, sens, ctl, centers, iw2, eta_d, band, max_pos, max_vel):
+              wphase, plant, sens, ctl, centers, iw2, eta_d, band, max_pos, max_vel):
     """Advance steps k0..k1-1 (and log t_{n_steps} when k1 == n_steps); returns (status, steps done).
 
-    ``x`` (state), ``xf`` (filter states, (3, order)), ``acc`` and the workspaces ``work`` (rows R_*)
-    and ``wstate`` (wave state, dpexp.kernels_waves.WS_*) are updated in place; noise rows are the
-    block's standard normal draws; ``log``/``log_theta`` are the run's preallocated logs; ``iw2`` =
-    1 / h_j^2. Every array is the caller's, so the loop works on borrowed views (dpexp.borrow).
+    ``x`` (state), ``xf`` (filter states, (3, order)), ``acc`` and the workspaces ``work`` (rows R_*) and
+    ``wstate``, ``wphase`` (the wave state: dpexp.kernels_waves.WS_* rows, the phasors) are updated in
+    place; noise rows are the block's standard normal draws; ``log``/``log_theta`` are the run's
+    preallocated logs; ``iw2`` = 1 / h_j^2. Every array is the caller's, so the loop works on borrowed
+    views (dpexp.borrow).
     """
     x, xf, acc, noise_s, noise_b = borrow(x), borrow(xf), borrow(acc), borrow(noise_s), borrow(noise_b)
-    log, log_theta, v, ws = borrow(log), borrow(log_theta), borrow(work), borrow(wstate)
+    log, log_theta, v, ws, wz = borrow(log), borrow(log_theta), borrow(work), borrow(wstate), borrow(wphase)
     ctl, centers, iw2, eta_d, band = borrow(ctl), borrow(centers), borrow(iw2), borrow(eta_d), borrow(band)
     pp = borrow(plant.pp)
     fm = (borrow(plant.fm_idx), borrow(plant.fm_A), borrow(plant.fm_B), borrow(plant.fm_C))
@@ -167,10 +168,10 @@ def run_block(k0, k1, n_steps, log_every, dt, x, xf, acc, noise_s, noise_b, log,
     w, eta_c, cs_c = v[R_W, :W_BETA + n_l], v[R_ETAC, :3], v[R_CS, :2]
     w_b, drift = v[R_WB, :3], v[R_DRIFT, :3]
     sc, empty, cs0 = v[R_SC, :SC_SIZE], v[R_SC, :0], v[R_CS0, :3]
-    wave_init(plant, x, k0 * dt, dt, ws, sc)
+    wave_init(plant, x, k0 * dt, dt, ws, wz, sc)
     last = k1 + 1 if k1 == n_steps else k1
     for k in range(k0, last):
-        _sense(k - k0, x, v, ws, sc, wv, plant.w_dh, plant.w_newman, filt, xf, sens.wave_on, sampled,
+        _sense(k - k0, x, v, ws, wz, sc, wv, plant.w_dh, plant.w_newman, filt, xf, sens.wave_on, sampled,
                noise_s, noise_b, dt)
         logging = k % log_every == 0
         row = log[k // log_every] if logging else empty
@@ -194,13 +195,13 @@ def run_block(k0, k1, n_steps, log_every, dt, x, xf, acc, noise_s, noise_b, log,
 
 
 @njit(cache=True, inline="always")
-def _sense(j, x, v, ws, sc, wv, dh, newman, filt, xf, wave_on, sampled, noise_s, noise_b, dt):
+def _sense(j, x, v, ws, wz, sc, wv, dh, newman, filt, xf, wave_on, sampled, noise_s, noise_b, dt):
     """The held parts of step j of the block: wave motion and drift, the measurement, the filtered
     eta_c (and its cos, sin) and the bias noise w_b (rows of ``v``)."""
     meas, wf, eta_c, w_b = v[R_MEAS, :3], v[R_WF, :3], v[R_ETAC, :3], v[R_WB, :3]
     c, s = np.cos(x[2]), np.sin(x[2])
     v[R_CS0, 0], v[R_CS0, 1], v[R_CS0, 2] = c, s, x[2]
-    wave_step(wv[0], wv[1], wv[2], dh, newman, x, c, s, ws, sc, v[R_WOUT, :11], wf, v[R_DRIFT, :3])
+    wave_step(wv[0], wv[1], wv[2], dh, newman, x, c, s, ws, wz, sc, v[R_WOUT, :11], wf, v[R_DRIFT, :3])
     sample = j < noise_s.shape[0]
     sq = 1.0 / np.sqrt(dt)
     nstd = filt[4]

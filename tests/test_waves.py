@@ -346,7 +346,7 @@ def test_compiled_wave_step_matches_direct_interpolation_along_a_wandering_headi
     field = replace(wave_field(cfg)[0], newman=newman)
     prob = build_problem(cfg, field, "test")
     pl, dt = prob.plant, 0.05
-    _, ws = workspace(prob)
+    _, ws, wz = workspace(prob)
     sc, out, wf, drift = np.zeros(SC_SIZE), np.zeros(11), np.zeros(3), np.zeros(3)
     rng = np.random.default_rng(3)
     steps = 1500
@@ -355,11 +355,11 @@ def test_compiled_wave_step_matches_direct_interpolation_along_a_wandering_headi
     psi[1100:] -= np.radians(45.0)  # back, then through 0 (wrap)
     x = np.zeros(3)
     x[2] = psi[0]
-    wave_init(pl, x, 0.0, dt, ws, sc)
+    wave_init(pl, x, 0.0, dt, ws, wz, sc)
     for k in range(steps):
         x[0], x[1], x[2] = 0.3 * np.sin(0.01 * k), -0.2 + 1e-4 * k, psi[k]
-        wave_step(pl.w_tab, pl.w_pos, pl.w_amp, pl.w_dh, pl.w_newman, x, np.cos(x[2]), np.sin(x[2]), ws, sc,
-                  out, wf, drift)
+        wave_step(pl.w_tab, pl.w_pos, pl.w_amp, pl.w_dh, pl.w_newman, x, np.cos(x[2]), np.sin(x[2]), ws, wz,
+                  sc, out, wf, drift)
         t = k * dt
         want_wf = wave_frequency_motion(field, t, x)
         want_d = newman_drift(field, t, x[2], x[0], x[1]) if newman else mean_drift(field, x[2])
