@@ -59,16 +59,21 @@ def noise_blocks(seed: int, n_steps: int) -> Iterator[tuple[np.ndarray, np.ndarr
     rng_s, rng_b, _ = noise_streams(seed)
     for k0 in range(0, n_steps, BLOCK):
         k1 = min(k0 + BLOCK, n_steps)
-        yield rng_s.standard_normal((k1 - k0, 3)), rng_b.standard_normal((k1 - k0, 3))
+        yield _readonly(rng_s.standard_normal((k1 - k0, 3))), _readonly(rng_b.standard_normal((k1 - k0, 3)))
 
 
 @lru_cache(maxsize=4)
 def run_noise(seed: int, n_steps: int) -> tuple[np.ndarray, np.ndarray]:
     """All the (sensor, bias) standard normal draws of a run (read-only; cached)."""
     rng_s, rng_b, _ = noise_streams(seed)
-    noise_s, noise_b = rng_s.standard_normal((n_steps, 3)), rng_b.standard_normal((n_steps, 3))
-    noise_s.flags.writeable = noise_b.flags.writeable = False
-    return noise_s, noise_b
+    return _readonly(rng_s.standard_normal((n_steps, 3))), _readonly(rng_b.standard_normal((n_steps, 3)))
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    """``a`` marked read-only: cached noise is shared, and both noise paths give run_block one type
+    (numba compiles a separate loop for read-only and writable arrays)."""
+    a.flags.writeable = False
+    return a
 
 
 def workspace(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -137,9 +137,13 @@ def test_cached_run_noise_equals_the_per_block_draws(monkeypatch):
     from dpexp import engine as eng
 
     n = 2 * eng.BLOCK + 123
-    cached = [np.concatenate(part) for part in zip(*eng.noise_blocks(7, n), strict=True)]
+    blocks = list(eng.noise_blocks(7, n))
+    cached = [np.concatenate(part) for part in zip(*blocks, strict=True)]
     monkeypatch.setattr(eng, "NOISE_CACHE_STEPS", 0)
-    drawn = [np.concatenate(part) for part in zip(*eng.noise_blocks(7, n), strict=True)]
+    long_blocks = list(eng.noise_blocks(7, n))
+    drawn = [np.concatenate(part) for part in zip(*long_blocks, strict=True)]
+    # both paths hand run_block read-only arrays: one compiled loop, not one per path
+    assert not any(a.flags.writeable for pair in blocks + long_blocks for a in pair)
     assert cached[0].shape == (n, 3)
     for a, b in zip(cached, drawn, strict=True):
         np.testing.assert_array_equal(a, b)
