@@ -87,7 +87,8 @@ def run_grid(n: int, duration: float, root: Path | None, workers: int | None = N
     """n K2_scale points of one ship and sea through the grid path of ``dpexp run grid=...``
     (dpexp.runner.run_many: validate, prepare, engine.integrate_iter in threads, finish, write run.h5
     and metrics.json while the threads go on) when ``root`` is given; without ``root`` the same minus
-    the files. Returns the wall time."""
+    the files. Returns the wall time from the job's composed config on (Hydra composes it once per
+    job, before the task starts: that cost is in the hydra figures)."""
     from omegaconf import OmegaConf
 
     from dpexp import compose
@@ -95,8 +96,8 @@ def run_grid(n: int, duration: float, root: Path | None, workers: int | None = N
     from dpexp.runner import finish, prepare, run_many
     from dpexp.validation import validate
 
-    t = time.perf_counter()
     base = OmegaConf.to_container(compose([*BASE, f"sim.duration={duration}"]), resolve=True)
+    t = time.perf_counter()
     points = []
     for i, scale in enumerate(np.linspace(0.5, 2.0, n)):
         cfg = {**base, "controller": {**base["controller"], "K2_scale": float(scale)}}

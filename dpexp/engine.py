@@ -6,7 +6,9 @@ numpy implementation of the same loop that tests compare against.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import threading
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -126,6 +128,14 @@ def integrate_many(problems: Sequence, workers: int | None = None) -> list[Traje
     return list(integrate_iter(problems, workers))
 
 
+def _yield_to_caller() -> None:
+    """Lower this worker thread's scheduling priority a little (Linux: per-thread nice), so the
+    caller's thread, which writes each finished run's files, runs as soon as it has work and no
+    backlog of writes is left when the integrations end."""
+    with contextlib.suppress(AttributeError, OSError):
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 5)
+
+
 def integrate_iter(problems: Iterable, workers: int | None = None) -> Iterator[Trajectory]:
     """Integrate independent problems in parallel threads, yielding each trajectory in order as soon as
     it is done, while the threads go on with the next ones (so a caller can write files meanwhile).
@@ -148,7 +158,8 @@ def integrate_iter(problems: Iterable, workers: int | None = None) -> Iterator[T
     if workers == 1:
         yield from (integrate(p) for p in problems)
         return
-    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="dpexp-integrate") as pool:
+    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="dpexp-integrate",
+                            initializer=_yield_to_caller) as pool:
         pending: deque = deque()
         for prob in problems:
             pending.append(pool.submit(integrate, prob))
