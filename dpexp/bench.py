@@ -232,7 +232,7 @@ def table(r: dict) -> str:
     for n, v in g.items():
         files = "no files written" if "no_files" in n else "run.h5 files included"
         lines.append(_row(f"grid {n} x 1000 s", f"{v['wall_s']:.2f} s",
-                          f"{v['runs_per_s']:.1f} runs per s (integrate_many, {files})"))
+                          f"{v['runs_per_s']:.1f} runs per s ({files})"))
     lines.append(_row("hydra multirun, per job", f"{h['per_job_s']:.3f} s",
                       f"(8 jobs - 1 job)/7; Hydra's own (no-op app, same config) "
                       f"{h['hydra_own_per_job_s']:.3f} s"))
