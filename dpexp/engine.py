@@ -22,7 +22,7 @@ from dpexp.kernels_waves import SC_SIZE, WS_ROWS
 from dpexp.loop import A_SIZE, L_SIZE, R_ROWS, STATUS_OK, run_block
 
 AHEAD = 4  # runs per thread submitted ahead of the one a caller of integrate_iter waits for
-BLOCK = 4096  # steps per compiled call: noise is drawn per block, so memory stays flat
+BLOCK = 4096  # steps per compiled call (a run over NOISE_CACHE_STEPS also draws its noise per block)
 
 
 class Trajectory(NamedTuple):
