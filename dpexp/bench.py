@@ -164,7 +164,7 @@ def bench_hydra(n: int = 8) -> dict:
         for name, cmd in apps.items():
             for jobs, sweep in ((1, "0"), (n, seeds)):
                 out[f"{name}_{jobs}"] = _median(lambda c=cmd, sw=sweep: _wall(
-                    [*c, *short, f"sim.seed={sw}", f"hydra.sweep.dir={tempfile.mkdtemp(dir=tmp)}"]), 2)
+                    [*c, *short, f"sim.seed={sw}", f"hydra.sweep.dir={tempfile.mkdtemp(dir=tmp)}"]), 3)
     fresh = iter(range(1000, 2000))
     simulate(compose(short))
     inproc = _median(lambda: simulate(compose([*short, f"sim.seed={next(fresh)}"])), 5)
