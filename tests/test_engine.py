@@ -148,3 +148,16 @@ def test_cached_run_noise_equals_the_per_block_draws(monkeypatch):
     for a, b in zip(cached, drawn, strict=True):
         np.testing.assert_array_equal(a, b)
     assert not np.array_equal(cached[0], cached[1])  # sensor and bias streams are independent
+
+
+def test_stage_heading_trigonometry_by_angle_sum_matches_direct_evaluation():
+    """loop._cos_sin: cos, sin of a stage's psi from the step's by the angle sum and a series for the
+    increment (|d| < 0.01 rad), directly beyond; both within a few ulps of numpy."""
+    from dpexp.loop import _cos_sin
+
+    rng = np.random.default_rng(5)
+    for psi0 in rng.uniform(-4.0, 4.0, 50):
+        cs0 = np.array([np.cos(psi0), np.sin(psi0), psi0])
+        for d in np.concatenate([[0.0, 1e-12, -9.99e-3, 9.99e-3, 1e-2, -0.05], rng.uniform(-0.02, 0.02, 20)]):
+            c, s = _cos_sin(psi0 + d, cs0)
+            assert abs(c - np.cos(psi0 + d)) < 4e-16 and abs(s - np.sin(psi0 + d)) < 4e-16
