@@ -78,10 +78,11 @@ def _grid(cfg: DictConfig, job_dir: Path, overrides: list[str]) -> dict:
         counts[status] = counts.get(status, 0) + 1
         return make_row(i, str(i), status, [*overrides, *points[i][0]], metrics)
 
-    todo, done = [], []
+    todo, done, texts = [], [], {}
     for i, (_, point) in enumerate(points):
         clean_temporaries(job_dir / str(i))
-        old = reusable(job_dir / str(i), config_text(point))
+        texts[i] = config_text(point)
+        old = reusable(job_dir / str(i), texts[i])
         if old is None:
             todo.append(i)
         else:
@@ -89,7 +90,7 @@ def _grid(cfg: DictConfig, job_dir: Path, overrides: list[str]) -> dict:
     if done:
         update_table(job_dir, *done)
     with tqdm(total=len(todo), desc=f"dpexp grid {cfg.grid.name}", unit="run", delay=2.0) as bar:
-        batch = ((points[i][1], job_dir / str(i), [*overrides, *points[i][0]]) for i in todo)
+        batch = ((points[i][1], job_dir / str(i), [*overrides, *points[i][0]], texts[i]) for i in todo)
         rows = []
         for j, result in run_many(batch):
             rows.append(row(todo[j], result.status, result.metrics))

@@ -101,12 +101,12 @@ def run_grid(n: int, duration: float, root: Path | None, workers: int | None = N
     points = []
     for i, scale in enumerate(np.linspace(0.5, 2.0, n)):
         cfg = {**base, "controller": {**base["controller"], "K2_scale": float(scale)}}
-        points.append((cfg, (root or Path()) / str(i), [f"controller.K2_scale={scale}"]))
+        points.append((cfg, (root or Path()) / str(i), [f"controller.K2_scale={scale}"], None))
     if root is not None:
         for _ in run_many(points, workers):
             pass
     else:
-        prepared = [prepare(validate(cfg)) for cfg, _, _ in points]
+        prepared = [prepare(validate(cfg)) for cfg, _, _, _ in points]
         trajs = eng.integrate_iter((prob for _, prob in prepared), workers)
         for (eff, prob), traj in zip(prepared, trajs, strict=True):
             finish(eff, prob, traj)

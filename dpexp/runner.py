@@ -199,22 +199,24 @@ def write_result(run_dir: Path, result: RunResult, compression: str = "none") ->
     write_metrics(run_dir / "metrics.json", result.metrics, units, result.status, result.overrides)
 
 
-def run_many(points: Iterable[tuple[DictConfig, Path, list[str]]], workers: int | None = None):
-    """Simulate (config, run_dir, overrides) points in parallel threads and write each run's files;
-    yields (index, RunResult) in order as each run is written. Points are validated and prepared as the
-    threads need them, and one run's files are written while the threads integrate the next ones
-    (dpexp.engine.integrate_iter), so any number of points streams through bounded memory."""
+def run_many(points: Iterable[tuple[DictConfig | dict, Path, list[str], str | None]],
+             workers: int | None = None):
+    """Simulate (config, run_dir, overrides, resolved) points in parallel threads and write each run's
+    files; ``resolved`` is the config's text (dpexp.store.config_text) when the caller has it already,
+    else None. Yields (index, RunResult) in order as each run is written. Points are validated and
+    prepared as the threads need them, and one run's files are written while the threads integrate the
+    next ones (dpexp.engine.integrate_iter), so any number of points streams through bounded memory."""
     queue: deque = deque()
 
     def problems():
-        for cfg, run_dir, overrides in points:
+        for cfg, run_dir, overrides, resolved in points:
             eff, prob = prepare(validate(cfg))
-            queue.append((cfg, run_dir, overrides, eff, prob))
+            queue.append((config_text(cfg) if resolved is None else resolved, run_dir, overrides, eff, prob))
             yield prob
 
     for i, traj in enumerate(eng.integrate_iter(problems(), workers)):
-        cfg, run_dir, overrides, eff, prob = queue.popleft()
-        result = finish(eff, prob, traj, config_text(cfg), overrides)
+        resolved, run_dir, overrides, eff, prob = queue.popleft()
+        result = finish(eff, prob, traj, resolved, overrides)
         write_result(run_dir, result, eff.store.compression)
         yield i, result
 
