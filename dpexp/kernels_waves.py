@@ -134,6 +134,13 @@ def _turn(ws, wz, k, dx, dy):
 
 
 @njit(cache=True, inline="always", fastmath=FAST)
+def _motion(ws, k, i, ds, cs, sn):
+    """a_k Im(H_ik z_k) for DOF i, z_k = cs + j sn, H_ik = (A - ds S) / a_k at the current heading."""
+    return ((ws[WS_A + i, k] - ds * ws[WS_S + i, k]) * sn
+            + (ws[WS_A + 3 + i, k] - ds * ws[WS_S + 3 + i, k]) * cs)
+
+
+@njit(cache=True, inline="always", fastmath=FAST)
 def _advance(ws, wz, dx, dy, ds, out):
     """Turn every phasor for the ship's move (dx, dy), sum a_k Im(H_k z_k) into out[0:3], advance by dt.
 
@@ -143,9 +150,9 @@ def _advance(ws, wz, dx, dy, ds, out):
     w0 = w1 = w2 = 0.0
     for k in range(ws.shape[1]):
         cs, sn = _turn(ws, wz, k, dx, dy)
-        w0 += (ws[WS_A, k] - ds * ws[WS_S, k]) * sn + (ws[WS_A + 3, k] - ds * ws[WS_S + 3, k]) * cs
-        w1 += (ws[WS_A + 1, k] - ds * ws[WS_S + 1, k]) * sn + (ws[WS_A + 4, k] - ds * ws[WS_S + 4, k]) * cs
-        w2 += (ws[WS_A + 2, k] - ds * ws[WS_S + 2, k]) * sn + (ws[WS_A + 5, k] - ds * ws[WS_S + 5, k]) * cs
+        w0 += _motion(ws, k, 0, ds, cs, sn)
+        w1 += _motion(ws, k, 1, ds, cs, sn)
+        w2 += _motion(ws, k, 2, ds, cs, sn)
     out[0], out[1], out[2] = w0, w1, w2
 
 
@@ -156,9 +163,9 @@ def _advance_newman(ws, wz, amp, dx, dy, ds, out):
     w0 = w1 = w2 = ar0 = ai0 = ar1 = ai1 = ar2 = ai2 = br = bi = 0.0
     for k in range(ws.shape[1]):
         cs, sn = _turn(ws, wz, k, dx, dy)
-        w0 += (ws[WS_A, k] - ds * ws[WS_S, k]) * sn + (ws[WS_A + 3, k] - ds * ws[WS_S + 3, k]) * cs
-        w1 += (ws[WS_A + 1, k] - ds * ws[WS_S + 1, k]) * sn + (ws[WS_A + 4, k] - ds * ws[WS_S + 4, k]) * cs
-        w2 += (ws[WS_A + 2, k] - ds * ws[WS_S + 2, k]) * sn + (ws[WS_A + 5, k] - ds * ws[WS_S + 5, k]) * cs
+        w0 += _motion(ws, k, 0, ds, cs, sn)
+        w1 += _motion(ws, k, 1, ds, cs, sn)
+        w2 += _motion(ws, k, 2, ds, cs, sn)
         d0 = ws[WS_N, k] - ds * ws[WS_NS, k]
         d1 = ws[WS_N + 1, k] - ds * ws[WS_NS + 1, k]
         d2 = ws[WS_N + 2, k] - ds * ws[WS_NS + 2, k]

@@ -169,10 +169,11 @@ def run_block(k0, k1, n_steps, log_every, dt, x, xf, acc, noise_s, noise_b, log,
     w_b, drift = v[R_WB, :3], v[R_DRIFT, :3]
     sc, empty, cs0 = v[R_SC, :SC_SIZE], v[R_SC, :0], v[R_CS0, :3]
     wave_init(plant, x, k0 * dt, dt, ws, wz, sc)
+    sq = 1.0 / np.sqrt(dt)  # white noise of unit intensity, held over the step
     last = k1 + 1 if k1 == n_steps else k1
     for k in range(k0, last):
         _sense(k - k0, x, v, ws, wz, sc, wv, plant.w_dh, plant.w_newman, filt, xf, sens.wave_on, sampled,
-               noise_s, noise_b, dt)
+               noise_s, noise_b, sq)
         logging = k % log_every == 0
         row = log[k // log_every] if logging else empty
         _rhs(x, k1_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm, cs0)
@@ -195,15 +196,15 @@ def run_block(k0, k1, n_steps, log_every, dt, x, xf, acc, noise_s, noise_b, log,
 
 
 @njit(cache=True, inline="always")
-def _sense(j, x, v, ws, wz, sc, wv, dh, newman, filt, xf, wave_on, sampled, noise_s, noise_b, dt):
+def _sense(j, x, v, ws, wz, sc, wv, dh, newman, filt, xf, wave_on, sampled, noise_s, noise_b, sq):
     """The held parts of step j of the block: wave motion and drift, the measurement, the filtered
-    eta_c (and its cos, sin) and the bias noise w_b (rows of ``v``)."""
+    eta_c (and its cos, sin) and the bias noise w_b = noise / sqrt(dt) (``sq`` = 1 / sqrt(dt); rows of
+    ``v``)."""
     meas, wf, eta_c, w_b = v[R_MEAS, :3], v[R_WF, :3], v[R_ETAC, :3], v[R_WB, :3]
     c, s = np.cos(x[2]), np.sin(x[2])
     v[R_CS0, 0], v[R_CS0, 1], v[R_CS0, 2] = c, s, x[2]
     wave_step(wv[0], wv[1], wv[2], dh, newman, x, c, s, ws, wz, sc, v[R_WOUT, :11], wf, v[R_DRIFT, :3])
     sample = j < noise_s.shape[0]
-    sq = 1.0 / np.sqrt(dt)
     nstd = filt[4]
     for i in range(3):
         meas[i] = x[i] + wave_on * wf[i] + (nstd[i] * noise_s[j, i] if sample else 0.0)
