@@ -7,6 +7,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -69,9 +72,11 @@ class _Writer:
     Python int as int64, float as float64)."""
 
     _STR = h5py.string_dtype()
+    _FAPL = h5p.create(h5p.FILE_ACCESS)
+    _FAPL.set_fclose_degree(h5f.CLOSE_STRONG)  # closing the file id closes anything still open in it
 
     def __init__(self, path: Path):
-        self.fid = h5f.create(str(path).encode(), h5f.ACC_TRUNC)
+        self.fid = h5f.create(str(path).encode(), h5f.ACC_TRUNC, fapl=self._FAPL)
         self._lcpl = h5p.create(h5p.LINK_CREATE)
         self._lcpl.set_create_intermediate_group(True)
         self._lcpl.set_char_encoding(h5t.CSET_UTF8)
@@ -81,8 +86,16 @@ class _Writer:
     def __enter__(self) -> _Writer:
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.fid.close()
+    def __exit__(self, kind, err, tb) -> None:
+        """Close the file. Every object id is closed where it was made (try/finally), so the file id is
+        the last one open and closing it ends HDF5's hold on the file even on an error path (an object
+        left open would keep a half-closed file that HDF5's exit handler then crashes on). A close
+        error is raised only when nothing else was."""
+        try:
+            self.fid.close()
+        except Exception:
+            if kind is None:
+                raise
 
     def attr(self, obj, name: str, value) -> None:
         """Attribute ``name`` = ``value`` (a str or a number) on the object id ``obj``."""
@@ -93,8 +106,10 @@ class _Writer:
                                                h5t.py_create(data.dtype))
         space = self._scalar if data.ndim == 0 else h5s.create_simple(data.shape)
         aid = h5a.create(obj, name.encode(), types[0], space)
-        aid.write(data, mtype=types[1])
-        aid.close()
+        try:
+            aid.write(data, mtype=types[1])
+        finally:
+            aid.close()
 
     def dataset(self, name: str, data: np.ndarray, attrs: dict, gzip: bool = False) -> None:
         """Dataset ``name`` holding ``data`` (contiguous, or chunked, shuffled and gzip level 4)."""
@@ -107,18 +122,22 @@ class _Writer:
             dcpl.set_deflate(4)
         did = h5d.create(self.fid, name.encode(), h5t.py_create(data.dtype, logical=True),
                          h5s.create_simple(data.shape), dcpl=dcpl, lcpl=self._lcpl)
-        if data.size:
-            did.write(h5s.ALL, h5s.ALL, data)
-        for key, value in attrs.items():
-            self.attr(did, key, value)
-        did.close()
+        try:
+            if data.size:
+                did.write(h5s.ALL, h5s.ALL, data)
+            for key, value in attrs.items():
+                self.attr(did, key, value)
+        finally:
+            did.close()
 
     def group(self, name: str, attrs: dict) -> None:
         """Group ``name`` with the given attributes."""
         gid = h5g.create(self.fid, name.encode(), lcpl=self._lcpl)
-        for key, value in attrs.items():
-            self.attr(gid, key, value)
-        gid.close()
+        try:
+            for key, value in attrs.items():
+                self.attr(gid, key, value)
+        finally:
+            gid.close()
 
 
 def write_metrics(path: str | Path, metrics: dict[str, float], units: dict[str, str], status: str,
@@ -138,18 +157,84 @@ def config_text(cfg: DictConfig | dict) -> str:
     return yaml.dump(data, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper), sort_keys=False)
 
 
+class RunFileError(ValueError):
+    """A run file that cannot be read: missing, truncated, not HDF5, or not a dpexp run file.
+
+    ``str(err)`` is one line naming the path and the cause.
+    """
+
+
+_REQUIRED = ("schema_version", "dpexp_version", "config", "overrides", "seed", "status", "created")
+
+
+def _reason(err: BaseException) -> str:
+    """The first line of an error message, at most 160 characters, with its type."""
+    text = (str(err).strip().splitlines() or [""])[0].strip("'")
+    text = text if len(text) <= 160 else text[:157] + "..."
+    return f"{type(err).__name__}: {text}" if text else type(err).__name__
+
+
 def _check_version(f: h5py.File, path: str | Path) -> None:
+    """Refuse a file that is not a dpexp run file of this schema version (RunFileError)."""
     found = f.attrs.get("schema_version")
-    if found is None or int(found) != SCHEMA_VERSION:
-        raise ValueError(f"{path}: schema_version {found} is not {SCHEMA_VERSION}")
+    if found is None:
+        raise RunFileError(f"{path}: not a dpexp run file, or damaged (no schema_version attribute)")
+    if np.ndim(found) != 0 or not np.issubdtype(np.asarray(found).dtype, np.integer) \
+            or int(found) != SCHEMA_VERSION:
+        raise RunFileError(f"{path}: schema_version {found} is not {SCHEMA_VERSION}")
+    missing = [k for k in _REQUIRED if k not in f.attrs]
+    if missing or "metrics" not in f:
+        raise RunFileError(f"{path}: not a dpexp run file (missing {', '.join(missing) or '/metrics'})")
+
+
+@contextmanager
+def _reading(path: str | Path) -> Iterator[h5py.File]:
+    """The run file open for reading; every error on the way in or while reading becomes one
+    RunFileError naming ``path`` (a missing, truncated, non-HDF5 or wrong-schema file)."""
+    try:
+        with h5py.File(path, "r") as f:
+            _check_version(f, path)
+            yield f
+    except RunFileError:
+        raise
+    except FileNotFoundError:
+        raise RunFileError(f"{path}: no such file") from None
+    except (OSError, KeyError, ValueError, TypeError, AttributeError, RuntimeError) as err:
+        raise RunFileError(f"{path}: cannot be read ({_reason(err)})") from None
+
+
+@dataclass
+class RunHeader:
+    """What resuming and tables need of a run file: its root attributes and metrics, no signals.
+
+    ``inputs`` maps each input file the run read (absolute path) to its sha256 (empty for none, or for
+    a file written before inputs were recorded).
+    """
+
+    status: str
+    config: str
+    metrics: dict[str, float]
+    overrides: list[str]
+    inputs: dict[str, str]
+
+
+def read_header(path: str | Path) -> RunHeader:
+    """The :class:`RunHeader` of a run.h5; RunFileError (one line) if it cannot be read."""
+    with _reading(path) as f:
+        metrics = {k: float(v) for k, v in f["metrics"].attrs.items()}
+        overrides = json.loads(f.attrs["overrides"])
+        inputs = json.loads(f.attrs["inputs"]) if "inputs" in f.attrs else {}
+        if not isinstance(overrides, list) or not isinstance(inputs, dict):
+            raise RunFileError(f"{path}: not a dpexp run file (overrides or inputs of the wrong type)")
+        return RunHeader(str(f.attrs["status"]), str(f.attrs["config"]), metrics,
+                         [str(o) for o in overrides], {str(k): str(v) for k, v in inputs.items()})
 
 
 def read_summary(path: str | Path) -> tuple[str, str, dict, list[str]]:
-    """(status, config, metrics, overrides) of a run.h5 without reading its signals (resume, tables)."""
-    with h5py.File(path, "r") as f:
-        _check_version(f, path)
-        metrics = {k: float(v) for k, v in f["metrics"].attrs.items()}
-        return str(f.attrs["status"]), str(f.attrs["config"]), metrics, json.loads(f.attrs["overrides"])
+    """(status, config, metrics, overrides) of a run.h5 without reading its signals (resume, tables);
+    RunFileError (one line) if it cannot be read."""
+    h = read_header(path)
+    return h.status, h.config, h.metrics, h.overrides
 
 
 def _visit(group: h5py.Group, signals: dict, units: dict) -> None:
@@ -158,17 +243,41 @@ def _visit(group: h5py.Group, signals: dict, units: dict) -> None:
             key = item.name.lstrip("/")
             signals[key] = item[()]
             units[key] = str(item.attrs.get("units", ""))
-        elif name != "metrics":
+        elif isinstance(item, h5py.Group) and name != "metrics":
             _visit(item, signals, units)
 
 
+def _memory_limit() -> int:
+    """Half of this machine's physical memory (bytes): no run file is read whole beyond it."""
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") // 2
+    except (ValueError, OSError):
+        return 8 << 30
+
+
+def _check_size(f: h5py.File, path: str | Path) -> None:
+    sizes: list[int] = []
+    f.visititems(lambda _, item: sizes.append(item.size * item.dtype.itemsize)
+                 if isinstance(item, h5py.Dataset) else None)
+    if sum(sizes) > _memory_limit():
+        raise RunFileError(f"{path}: its datasets hold {sum(sizes) / 2**30:.1f} GiB, more than half this "
+                           "machine's memory; read it with h5py directly")
+
+
 def load_run(path: str | Path) -> RunResult:
-    """Read a run.h5 (or the run directory holding it) back into a :class:`RunResult`."""
+    """Read a run.h5 (or the run directory holding it) back into a :class:`RunResult`.
+
+    Raises
+    ------
+    RunFileError
+        (a ValueError) with one line naming the file, if it is missing, truncated, not HDF5 or not a
+        dpexp run file of this schema version.
+    """
     path = Path(path)
     if path.is_dir():
         path = path / "run.h5"
-    with h5py.File(path, "r") as f:
-        _check_version(f, path)
+    with _reading(path) as f:
+        _check_size(f, path)
         signals: dict[str, np.ndarray] = {}
         units: dict[str, str] = {}
         _visit(f, signals, units)
@@ -178,5 +287,8 @@ def load_run(path: str | Path) -> RunResult:
         attrs = {k: str(v) for k, v in f.attrs.items() if k not in known}
         attrs["created"] = str(f.attrs["created"])
         attrs["dpexp_version"] = str(f.attrs["dpexp_version"])
+        overrides = json.loads(f.attrs["overrides"])
+        if not isinstance(overrides, list):
+            raise RunFileError(f"{path}: not a dpexp run file (overrides is not a list)")
         return RunResult(signals, units, str(f.attrs["status"]), metrics, str(f.attrs["config"]),
-                         json.loads(f.attrs["overrides"]), int(f.attrs["seed"]), attrs)
+                         overrides, int(f.attrs["seed"]), attrs)
