@@ -33,14 +33,29 @@ class BadInputError(Exception):
     """Raised for user errors; main() prints the one-line message and exits 2."""
 
 
+def _sweep_dir(overrides: list[str]) -> list[str]:
+    """The overrides of a multirun with its sweep directory fixed and checked (dpexp.sweepdir)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from dpexp import sweepdir
+    from dpexp.precheck import _expand
+
+    parsed = OverridesParser.create().parse_overrides(overrides)
+    fixed = [o.input_line for o in parsed if not o.is_sweep_override()]
+    return sweepdir.prepare(overrides, fixed, _expand(overrides))
+
+
 def _run(args: list[str]) -> int:
     multirun = "-m" in args or "--multirun" in args
     if not any(a.split("=")[0] in _NO_CHECK for a in args):
         from dpexp.precheck import PrecheckError, check_overrides
 
+        overrides = [a for a in args if not a.startswith("-")]
         try:
-            total = check_overrides([a for a in args if not a.startswith("-")], multirun)
-        except PrecheckError as err:
+            total = check_overrides(overrides, multirun)
+            if multirun:
+                args = [*(a for a in args if a.startswith("-")), *_sweep_dir(overrides)]
+        except (PrecheckError, ValueError) as err:
             raise BadInputError(str(err)) from None
         os.environ["DPEXP_SWEEP_TOTAL"] = str(total)
     if multirun:  # one BLAS/OpenMP thread per worker process

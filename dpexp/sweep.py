@@ -93,8 +93,13 @@ def collect(sweep_dir: str | Path) -> Path:
     sweep_dir = Path(sweep_dir)
     if not sweep_dir.is_dir():
         raise FileNotFoundError(f"DIR: no such directory: {sweep_dir}")
+    from dpexp.sweepdir import job_count
+
+    n_jobs = job_count(sweep_dir)  # the current sweep definition's jobs (its manifest), if known
     rows = []
     for job_dir in _numbered(sweep_dir):
+        if n_jobs is not None and int(job_dir.name) >= n_jobs:
+            continue  # a job of an earlier, larger definition of this sweep: kept on disk, not listed
         row = _run_row(job_dir, sweep_dir, int(job_dir.name))
         if row is not None:
             rows.append(row)

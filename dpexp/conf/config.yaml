@@ -19,7 +19,7 @@ hydra:
   run:
     dir: ${paths.runs}/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}   # microseconds: two runs never share one
   sweep:
-    dir: ${paths.runs}/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    dir: ${paths.runs}/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}   # resolved once by dpexp run -m
     subdir: ${hydra.job.num}
   job:
     chdir: false
