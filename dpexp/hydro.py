@@ -24,13 +24,13 @@ heading order (X, Y, N). :func:`correct_tables` rebuilds 190-350 deg from 10-170
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import scipy.io
+
+from dpexp.mss_file import HydroFileError, abc_sibling, read_abc, read_vessel
 
 DOF3 = (0, 1, 5)  # surge, sway, yaw in MSS's 6-DOF numbering (DOF 1, 2, 6)
 SIGNS = (1.0, -1.0, -1.0)  # port/starboard parity of surge, sway, yaw
@@ -53,6 +53,7 @@ class FluidMemory:
     pairs: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]]
     MA: np.ndarray | None = None
     source: str = ""
+    sha256: str = ""
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,28 +92,6 @@ class HydroDB:
         return self.freqs if self.wave_freqs is None else self.wave_freqs
 
 
-def _slice0(x: object, ndim: int) -> np.ndarray:
-    """First (zero-speed / lowest-frequency) slice of an MSS array down to ``ndim`` dimensions."""
-    a = np.asarray(x, dtype=float)
-    while a.ndim > ndim:
-        a = a[..., 0]
-    return a
-
-
-def _load_abc(path: Path) -> FluidMemory:
-    """Read the surge/sway/yaw pairs of an MSS *ABC.mat fluid-memory file (``vesselABC`` struct)."""
-    abc = scipy.io.loadmat(path, squeeze_me=True, struct_as_record=False)["vesselABC"]
-    pairs = {}
-    for a, i in enumerate(DOF3):
-        for b, j in enumerate(DOF3):
-            Ar = np.asarray(abc.Ar[i, j], dtype=float)
-            if Ar.ndim == 2 and Ar.size:
-                Br = np.asarray(abc.Br[i, j], dtype=float).reshape(-1, 1)
-                pairs[(a, b)] = (Ar, Br, np.asarray(abc.Cr[i, j], dtype=float).reshape(1, -1))
-    MA = np.asarray(abc.MA, dtype=float)[np.ix_(DOF3, DOF3)] if hasattr(abc, "MA") else None
-    return FluidMemory(pairs=pairs, MA=MA, source=str(path.resolve()))
-
-
 PathLike = str | os.PathLike
 
 
@@ -124,30 +103,23 @@ def load_mss(path: PathLike, abc_path: PathLike | None = None, correct: bool = T
     path : MSS vessel .mat file (e.g. supply.mat, semisub.mat).
     abc_path : fluid-memory file; default the sibling ``<stem>ABC.mat`` if it exists, else no fluid memory.
     correct : apply :func:`correct_tables` (port/starboard symmetry of the drift and RAO tables).
+
+    Raises
+    ------
+    HydroFileError
+        (a ValueError) with one line naming the file and the field: unreadable, not an MSS file, a
+        table with NaN or inf, shapes that do not match, grids that do not increase.
     """
     path = Path(os.path.abspath(path))
-    v = scipy.io.loadmat(path, squeeze_me=True, struct_as_record=False)["vessel"]
-    main = {k: float(getattr(v.main, k)) for k in v.main._fieldnames if np.ndim(getattr(v.main, k)) == 0
-            and np.issubdtype(np.asarray(getattr(v.main, k)).dtype, np.number)}
-    w = np.asarray(v.motionRAO.w, dtype=float).ravel()
-    w_drift = np.asarray(v.driftfrc.w, dtype=float).ravel()
-    if w_drift.shape != w.shape or not np.allclose(w_drift, w, rtol=0, atol=1e-3):
-        raise ValueError(f"{path.name}: driftfrc.w and motionRAO.w are different grids")
-    amp = np.stack([_slice0(v.motionRAO.amp[i], 2) for i in DOF3])
-    phase = np.stack([_slice0(v.motionRAO.phase[i], 2) for i in DOF3])
-    drift = np.stack([_slice0(v.driftfrc.amp[i], 2) for i in range(3)])
-    headings = np.asarray(v.headings, dtype=float).ravel()
-    if amp.shape[1:] != (w.size, headings.size) or drift.shape != amp.shape:
-        raise ValueError(f"{path.name}: RAO/drift tables do not match motionRAO.w x headings")
-    if abc_path is None and (path.parent / f"{path.stem}ABC.mat").exists():
-        abc_path = path.parent / f"{path.stem}ABC.mat"
-    db = HydroDB(
-        name=path.stem, source=str(path), sha256=hashlib.sha256(path.read_bytes()).hexdigest(), main=main,
-        MRB=_slice0(v.MRB, 2), A=_slice0(v.A, 3), B=_slice0(v.B, 3), C=_slice0(v.C, 2), Bv=_slice0(v.Bv, 2),
-        freqs=np.asarray(v.freqs, dtype=float).ravel(), headings=headings, rao=amp * np.exp(1j * phase),
-        drift=drift, fluid_memory=_load_abc(Path(abc_path)) if abc_path is not None else None,
-        corrected=False, wave_freqs=w, rao_phase=phase)
-    return correct_tables(db) if correct else db
+    db = read_vessel(path)
+    if abc_path is None and abc_sibling(path).exists():
+        abc_path = abc_sibling(path)
+    if abc_path is not None:
+        db = dataclasses.replace(db, fluid_memory=read_abc(Path(abc_path)))
+    try:
+        return correct_tables(db) if correct else db
+    except ValueError as err:
+        raise HydroFileError(f"{path}: vessel.headings: {err}") from None
 
 
 def _mirror_index(headings: np.ndarray) -> np.ndarray:

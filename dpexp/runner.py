@@ -86,13 +86,45 @@ def _draw_wave_field(w, ship, seed: int):
 
 
 def hydro_db(path: str):
-    """The corrected hydrodynamic database of an MSS vessel file, cached per file and mtime."""
+    """The corrected hydrodynamic database of an MSS vessel file (dpexp.hydro.load_mss), cached per
+    version of the file and of its *ABC.mat fit (path, inode, size, mtime and ctime: a file rewritten
+    in place at the same path is read again).
+
+    Raises
+    ------
+    ConfigError
+        One line naming ``ship.hydro_file`` and the cause, for a missing, unreadable, damaged or
+        inconsistent file (never a scipy, h5py or OS error).
+    """
+    from dpexp.mss_file import abc_sibling, stat_key
+    from dpexp.validation import ConfigError
+
     p = Path(path).expanduser().resolve()
-    return _load_hydro(str(p), p.stat().st_mtime_ns)
+    try:
+        abc = abc_sibling(p)
+        return _load_hydro(str(p), stat_key(p), stat_key(abc) if abc.exists() else None)
+    except FileNotFoundError:
+        raise ConfigError(f"ship.hydro_file: {path}: no such file") from None
+    except ValueError as err:  # HydroFileError: one line naming the file and the field
+        raise ConfigError(f"ship.hydro_file: {err}") from None
+    except OSError as err:
+        raise ConfigError(f"ship.hydro_file: {path}: cannot be read ({err.strerror or err})") from None
+    except Exception as err:  # noqa: BLE001 - a hostile file must not end in a traceback
+        raise ConfigError(f"ship.hydro_file: {path}: not a usable MSS vessel file "
+                          f"({type(err).__name__}: {str(err)[:160]})") from None
+
+
+def _inputs(ship) -> dict[str, str]:
+    """The input files a run of ``ship`` read, path -> sha256 as loaded (dpexp.mss_file.input_hashes)."""
+    from dpexp.mss_file import input_hashes
+
+    return input_hashes(hydro_db(ship.hydro_file), ship.hydro_file, ship.fluid_memory) if ship.hydro_file \
+        else {}
 
 
 @lru_cache(maxsize=4)
-def _load_hydro(path: str, mtime: int):
+def _load_hydro(path: str, key: tuple, abc_key: tuple | None):
+    """load_mss(path), cached by the files' :func:`dpexp.mss_file.stat_key` (``key``, ``abc_key``)."""
     from dpexp.hydro import load_mss
 
     return load_mss(path)
@@ -170,25 +202,33 @@ def finish(cfg: Config, prob: Problem, traj: eng.Trajectory, resolved: str = "",
     metrics = compute_metrics(traj.acc, traj.steps, prob.dt, theta, delta, traj.status)
     attrs = {"wave_model": prob.wave_model, "controller": cfg.controller.name, "ship": cfg.ship.name,
              "sea": cfg.sea.name, "sensors": cfg.sensors.name, "steps": str(traj.steps),
-             "M": json.dumps(cfg.ship.M), "D": json.dumps(cfg.ship.D)}
+             "M": json.dumps(cfg.ship.M), "D": json.dumps(cfg.ship.D),
+             "inputs": json.dumps(_inputs(cfg.ship), sort_keys=True)}
     return RunResult(_signals(cfg, prob, traj), dict(UNITS), traj.status, metrics, resolved,
                      list(overrides or []), cfg.sim.seed, attrs)
 
 
+@contextmanager
+def _progress(n_steps: int, on: bool):
+    """A progress callback for engine.integrate (a tqdm bar when ``on``), or None."""
+    if not on:
+        yield None
+        return
+    from tqdm import tqdm
+
+    with tqdm(total=n_steps, unit="step", delay=2.0, leave=False, desc="dpexp run") as bar:
+        yield lambda n: bar.update(n - bar.n)
+
+
 def simulate_config(cfg: Config, resolved: str = "", overrides: list[str] | None = None,
                     progress: bool = False) -> RunResult:
-    """Simulate one validated config in memory."""
-    cfg, prob = prepare(cfg)
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    """Simulate one validated config in memory (refused by dpexp.budget if it cannot fit)."""
+    from dpexp.budget import check_resources
 
-        bar = tqdm(total=prob.n_steps, unit="step", delay=2.0, leave=False, desc="dpexp run")
-    try:
-        traj = eng.integrate(prob, None if bar is None else lambda n: bar.update(n - bar.n))
-    finally:
-        if bar is not None:
-            bar.close()
+    check_resources([(cfg, 1)], streamed=False)
+    cfg, prob = prepare(cfg)
+    with _progress(prob.n_steps, progress) as bar:
+        traj = eng.integrate(prob, bar)
     return finish(cfg, prob, traj, resolved, overrides)
 
 

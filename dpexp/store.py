@@ -167,7 +167,7 @@ class RunFileError(ValueError):
 _REQUIRED = ("schema_version", "dpexp_version", "config", "overrides", "seed", "status", "created")
 
 
-def _reason(err: BaseException) -> str:
+def error_line(err: BaseException) -> str:
     """The first line of an error message, at most 160 characters, with its type."""
     text = (str(err).strip().splitlines() or [""])[0].strip("'")
     text = text if len(text) <= 160 else text[:157] + "..."
@@ -200,7 +200,7 @@ def _reading(path: str | Path) -> Iterator[h5py.File]:
     except FileNotFoundError:
         raise RunFileError(f"{path}: no such file") from None
     except (OSError, KeyError, ValueError, TypeError, AttributeError, RuntimeError) as err:
-        raise RunFileError(f"{path}: cannot be read ({_reason(err)})") from None
+        raise RunFileError(f"{path}: cannot be read ({error_line(err)})") from None
 
 
 @dataclass

@@ -11,13 +11,16 @@ from __future__ import annotations
 
 import copy
 import fcntl
+import functools
 import itertools
 import json
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
+import yaml
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
@@ -25,6 +28,8 @@ from dpexp.atomic import TMP_SUFFIX, atomic_write
 
 TABLE = "metrics.csv"
 FIRST = ["job", "run_dir", "status"]
+UNREADABLE = "unreadable"  # the status of a row whose run.h5 or metrics.json cannot be read
+MAX_JSON = 16 << 20  # bytes: a metrics.json is a few kB
 
 
 def override_columns(overrides: list[str]) -> dict[str, str]:
@@ -68,18 +73,48 @@ def update_table(sweep_dir: Path, *rows: dict[str, Any]) -> Path:
         return _write_table(sweep_dir, [*old, *rows])
 
 
+def _hydra_overrides(run_dir: Path) -> list[str]:
+    """The overrides Hydra recorded for a run (``.hydra/overrides.yaml``), or [] if unreadable."""
+    try:
+        data = yaml.safe_load((run_dir / ".hydra" / "overrides.yaml").read_text())
+    except (OSError, ValueError, yaml.YAMLError):
+        return []
+    return [str(o) for o in data] if isinstance(data, list) else []
+
+
+def _read_metrics_json(path: Path) -> tuple[str, list, dict]:
+    """(status, overrides, metrics) of a metrics.json; ValueError if it is not one."""
+    if path.stat().st_size > MAX_JSON:
+        raise ValueError(f"{path.stat().st_size} bytes, too large for a metrics.json")
+    data = json.loads(path.read_text())
+    if not (isinstance(data, dict) and isinstance(data.get("status"), str)
+            and isinstance(data.get("metrics"), dict) and isinstance(data.get("overrides", []), list)):
+        raise ValueError("not a dpexp metrics.json (needs status, metrics, overrides)")
+    return data["status"], data.get("overrides", []), data["metrics"]
+
+
 def _run_row(run_dir: Path, sweep_dir: Path, job: int) -> dict[str, Any] | None:
-    """The row of one run directory, read from its run files (None if it holds no finished run)."""
-    from dpexp.store import read_summary
+    """The row of one run directory, read from its run files (None if it holds no finished run).
+
+    A run.h5 or metrics.json that cannot be read gives a row with status ``unreadable`` (its overrides
+    from Hydra's record, no metrics) and one line on stderr naming the file.
+    """
+    from dpexp.store import RunFileError, error_line, read_summary
 
     rel = str(run_dir.relative_to(sweep_dir))
-    if (run_dir / "run.h5").is_file():
-        status, _, metrics, overrides = read_summary(run_dir / "run.h5")
-        return make_row(job, rel, status, overrides, metrics)
-    if (run_dir / "metrics.json").is_file():
-        data = json.loads((run_dir / "metrics.json").read_text())
-        return make_row(job, rel, data["status"], data.get("overrides", []), data["metrics"])
-    return None
+    h5, js = run_dir / "run.h5", run_dir / "metrics.json"
+    try:
+        if h5.is_file():
+            status, _, metrics, overrides = read_summary(h5)
+        elif js.is_file():
+            status, overrides, metrics = _read_metrics_json(js)
+        else:
+            return None
+    except (RunFileError, OSError, ValueError) as err:
+        line = str(err) if isinstance(err, RunFileError) else f"{js}: cannot be read ({error_line(err)})"
+        print(f"dpexp: {line}; its row has status unreadable", file=sys.stderr)
+        return make_row(job, rel, UNREADABLE, _hydra_overrides(run_dir), {})
+    return make_row(job, rel, status, overrides, metrics)
 
 
 def _numbered(directory: Path) -> list[Path]:
@@ -122,19 +157,61 @@ def clean_temporaries(run_dir: Path) -> int:
 
 
 def reusable(run_dir: Path, resolved: str) -> tuple[str, dict] | None:
-    """(status, metrics) of the finished run in ``run_dir`` if it was made from the same resolved config,
-    else None. A run.h5 is complete whenever it exists (it is written atomically); a failed run is not
-    reused."""
-    from dpexp.store import read_summary
+    """(status, metrics) of the finished run in ``run_dir`` if it was made from the same resolved config
+    and the same content of every input file (:func:`inputs_unchanged`), else None. A run.h5 is complete
+    whenever it exists (it is written atomically); a failed run is not reused; an unreadable one is run
+    again, with one line on stderr."""
+    from dpexp.store import RunFileError, read_header
 
     path = run_dir / "run.h5"
     if not path.is_file():
         return None
     try:
-        status, config, metrics, _ = read_summary(path)
-    except (OSError, ValueError, KeyError):
+        head = read_header(path)
+    except RunFileError as err:
+        print(f"dpexp: {err}; running it again", file=sys.stderr)
         return None
-    return (status, metrics) if config == resolved and status in ("ok", "diverged") else None
+    if head.config != resolved or head.status not in ("ok", "diverged"):
+        return None
+    return (head.status, head.metrics) if inputs_unchanged(head.inputs, resolved) else None
+
+
+_TOLD: set[str] = set()  # changed input files already reported in this process
+
+
+def inputs_unchanged(stored: dict[str, str], resolved: str) -> bool:
+    """True if the input files of the resolved config (dpexp.mss_file.input_files) are exactly those a
+    run recorded (its ``inputs`` attribute, path -> sha256) with the same content now. Hashes are cached
+    per file version (dpexp.mss_file.file_sha256): a grid's points hash a file once."""
+    from dpexp.mss_file import file_sha256, input_files
+
+    hydro_file, fluid_memory = _ship_inputs(resolved)
+    expected = [str(f) for f in input_files(hydro_file, fluid_memory)] if hydro_file else []
+    for path in expected:
+        try:
+            same = path in stored and file_sha256(path) == stored[path]
+        except OSError:
+            same = False
+        if not same:
+            if path not in _TOLD:
+                _TOLD.add(path)
+                why = "changed since" if path in stored else "not recorded in"
+                print(f"dpexp: input file {path} {why} the earlier run files; running them again",
+                      file=sys.stderr)
+            return False
+    return set(stored) == set(expected)
+
+
+@functools.lru_cache(maxsize=256)
+def _ship_inputs(resolved: str) -> tuple[str | None, bool]:
+    """(ship.hydro_file, ship.fluid_memory) of a resolved config text."""
+    try:
+        ship = (yaml.load(resolved, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader)) or {}).get("ship")
+    except (yaml.YAMLError, AttributeError):
+        return None, False
+    if not isinstance(ship, dict):
+        return None, False
+    return ship.get("hydro_file") or None, bool(ship.get("fluid_memory"))
 
 
 def grid_points(cfg: DictConfig) -> list[tuple[list[str], dict]]:
