@@ -208,27 +208,20 @@ def finish(cfg: Config, prob: Problem, traj: eng.Trajectory, resolved: str = "",
                      list(overrides or []), cfg.sim.seed, attrs)
 
 
-@contextmanager
-def _progress(n_steps: int, on: bool):
-    """A progress callback for engine.integrate (a tqdm bar when ``on``), or None."""
-    if not on:
-        yield None
-        return
-    from tqdm import tqdm
-
-    with tqdm(total=n_steps, unit="step", delay=2.0, leave=False, desc="dpexp run") as bar:
-        yield lambda n: bar.update(n - bar.n)
-
-
 def simulate_config(cfg: Config, resolved: str = "", overrides: list[str] | None = None,
                     progress: bool = False) -> RunResult:
-    """Simulate one validated config in memory (refused by dpexp.budget if it cannot fit)."""
-    from dpexp.budget import check_resources
-
-    check_resources([(cfg, 1)], streamed=False)
+    """Simulate one validated config in memory."""
     cfg, prob = prepare(cfg)
-    with _progress(prob.n_steps, progress) as bar:
-        traj = eng.integrate(prob, bar)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=prob.n_steps, unit="step", delay=2.0, leave=False, desc="dpexp run")
+    try:
+        traj = eng.integrate(prob, None if bar is None else lambda n: bar.update(n - bar.n))
+    finally:
+        if bar is not None:
+            bar.close()
     return finish(cfg, prob, traj, resolved, overrides)
 
 
