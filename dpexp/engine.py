@@ -87,7 +87,10 @@ def workspace(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.zeros((R_ROWS, width)), np.zeros((WS_ROWS, k)), np.zeros((2, k))
 
 
-def integrate(problem, progress: Callable[[int], None] | None = None) -> Trajectory:
+Sink = Callable[[np.ndarray, np.ndarray, np.ndarray], None]  # (time, log rows, theta rows) of a block
+
+
+def integrate(problem, progress: Callable[[int], None] | None = None, sink: Sink | None = None) -> Trajectory:
     """Run the closed loop of ``problem`` (a dpexp.problem.Problem) to its end or to a divergence.
 
     Parameters
@@ -96,27 +99,37 @@ def integrate(problem, progress: Callable[[int], None] | None = None) -> Traject
         The numeric problem.
     progress : callable, optional
         Called with the number of steps done after each block (for a progress bar).
+    sink : callable, optional
+        Streams the log: called after each block with (time, log rows, theta rows) of the block's
+        samples (views of a buffer reused for the next block), so memory stays bounded whatever the
+        duration; the returned Trajectory then holds no samples.
     """
     p = problem
     n_l = p.widths.shape[0]
     n_log = p.n_steps // p.log_every + 1
-    log = np.full((n_log, L_SIZE), np.nan)
-    log_theta = np.full((n_log, 3, n_l), np.nan)
+    rows_held = n_log if sink is None else min(n_log, BLOCK // p.log_every + 2)
+    log = np.full((rows_held, L_SIZE), np.nan)
+    log_theta = np.full((rows_held, 3, n_l), np.nan)
     x, xf, acc = p.x0.copy(), p.xf0.copy(), np.zeros(A_SIZE)
     work, wstate, wphase = workspace(p)
     iw2 = 1.0 / (p.widths * p.widths)
-    status, done = STATUS_OK, 0
+    status, done, row0 = STATUS_OK, 0, 0
     for k0, (noise_s, noise_b) in zip(range(0, p.n_steps, BLOCK), noise_blocks(p.seed, p.n_steps),
                                       strict=True):
         k1 = min(k0 + BLOCK, p.n_steps)
-        status, done = run_block(k0, k1, p.n_steps, p.log_every, p.dt, x, xf, acc, noise_s, noise_b, log,
-                                 log_theta, work, wstate, wphase, p.plant, p.sens, p.ctl, p.centers, iw2,
-                                 p.eta_d, p.band, p.max_pos, p.max_vel)
+        if sink is not None:
+            row0 = -(-k0 // p.log_every)  # the block's first sample
+        status, done = run_block(k0, k1, p.n_steps, p.log_every, row0, p.dt, x, xf, acc, noise_s, noise_b,
+                                 log, log_theta, work, wstate, wphase, p.plant, p.sens, p.ctl, p.centers,
+                                 iw2, p.eta_d, p.band, p.max_pos, p.max_vel)
+        if sink is not None:
+            r1 = min((done - 1) // p.log_every + 1, n_log)
+            sink(np.arange(row0, r1) * p.log_every * p.dt, log[:r1 - row0], log_theta[:r1 - row0])
         if progress is not None:
             progress(min(done, p.n_steps))
         if status != STATUS_OK:
             break
-    rows = min((done - 1) // p.log_every + 1, n_log)
+    rows = 0 if sink is not None else min((done - 1) // p.log_every + 1, n_log)
     time = np.arange(rows) * p.log_every * p.dt
     return Trajectory(time, log[:rows], log_theta[:rows], "ok" if status == STATUS_OK else "diverged",
                       min(done, p.n_steps), acc, x)

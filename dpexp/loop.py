@@ -146,9 +146,12 @@ def _stage(x, k, h, out):
 
 
 @njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
-def run_block(k0, k1, n_steps, log_every, dt, x, xf, acc, noise_s, noise_b, log, log_theta, work, wstate,
-              wphase, plant, sens, ctl, centers, iw2, eta_d, band, max_pos, max_vel):
+def run_block(k0, k1, n_steps, log_every, row0, dt, x, xf, acc, noise_s, noise_b, log, log_theta, work,
+              wstate, wphase, plant, sens, ctl, centers, iw2, eta_d, band, max_pos, max_vel):
     """Advance steps k0..k1-1 (and log t_{n_steps} when k1 == n_steps); returns (status, steps done).
+
+    Sample k // log_every goes to row k // log_every - ``row0`` of ``log``/``log_theta``: the whole run's
+    log with ``row0`` = 0, or a buffer of one block's samples (dpexp.engine's streamed runs).
 
     ``x`` (state), ``xf`` (filter states, (3, order)), ``acc`` and the workspaces ``work`` (rows R_*) and
     ``wstate``, ``wphase`` (the wave state: dpexp.kernels_waves.WS_* rows, the phasors) are updated in
@@ -175,10 +178,10 @@ def run_block(k0, k1, n_steps, log_every, dt, x, xf, acc, noise_s, noise_b, log,
         _sense(k - k0, x, v, ws, wz, sc, wv, plant.w_dh, plant.w_newman, filt, xf, sens.wave_on, sampled,
                noise_s, noise_b, sq)
         logging = k % log_every == 0
-        row = log[k // log_every] if logging else empty
+        row = log[k // log_every - row0] if logging else empty
         _rhs(x, k1_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm, cs0)
         if logging:
-            _log_state(row, log_theta[k // log_every], x, v, w, n_l)
+            _log_state(row, log_theta[k // log_every - row0], x, v, w, n_l)
         if k == n_steps:
             break
         _accumulate(acc, x, w, eta_d, band, k * dt, dt)

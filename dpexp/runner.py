@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from collections import deque
 from collections.abc import Iterable
+from contextlib import contextmanager
 from dataclasses import replace
 from functools import lru_cache
 from pathlib import Path
@@ -208,20 +209,27 @@ def finish(cfg: Config, prob: Problem, traj: eng.Trajectory, resolved: str = "",
                      list(overrides or []), cfg.sim.seed, attrs)
 
 
+@contextmanager
+def _progress(n_steps: int, on: bool):
+    """A progress callback for engine.integrate (a tqdm bar when ``on``), or None."""
+    if not on:
+        yield None
+        return
+    from tqdm import tqdm
+
+    with tqdm(total=n_steps, unit="step", delay=2.0, leave=False, desc="dpexp run") as bar:
+        yield lambda n: bar.update(n - bar.n)
+
+
 def simulate_config(cfg: Config, resolved: str = "", overrides: list[str] | None = None,
                     progress: bool = False) -> RunResult:
-    """Simulate one validated config in memory."""
-    cfg, prob = prepare(cfg)
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    """Simulate one validated config in memory (refused by dpexp.budget if it cannot fit)."""
+    from dpexp.budget import check_resources
 
-        bar = tqdm(total=prob.n_steps, unit="step", delay=2.0, leave=False, desc="dpexp run")
-    try:
-        traj = eng.integrate(prob, None if bar is None else lambda n: bar.update(n - bar.n))
-    finally:
-        if bar is not None:
-            bar.close()
+    check_resources([(cfg, 1)], streamed=False)
+    cfg, prob = prepare(cfg)
+    with _progress(prob.n_steps, progress) as bar:
+        traj = eng.integrate(prob, bar)
     return finish(cfg, prob, traj, resolved, overrides)
 
 
@@ -258,7 +266,18 @@ def run_job(cfg: DictConfig, run_dir: Path, overrides: list[str], progress: bool
             resolved: str | None = None) -> RunResult:
     """Validate, simulate and write run.h5 and metrics.json into ``run_dir``; ``resolved`` is the
     config's text (dpexp.store.config_text) when the caller has it already."""
+    from dpexp.budget import streams
+
     typed = validate(cfg)
-    result = simulate_config(typed, config_text(cfg) if resolved is None else resolved, overrides, progress)
-    write_result(run_dir, result, typed.store.compression)
+    resolved = config_text(cfg) if resolved is None else resolved
+    if not streams(typed):
+        result = simulate_config(typed, resolved, overrides, progress)
+        write_result(run_dir, result, typed.store.compression)
+        return result
+    from dpexp.stream import run_streamed  # a long log: written block by block, bounded memory
+
+    with _progress(int(round(typed.sim.duration / typed.sim.dt)), progress) as bar:
+        result = run_streamed(typed, run_dir / "run.h5", resolved, overrides, bar)
+    units = {k: METRIC_UNITS.get(k, "") for k in result.metrics}
+    write_metrics(run_dir / "metrics.json", result.metrics, units, result.status, result.overrides)
     return result

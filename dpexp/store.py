@@ -43,6 +43,13 @@ class RunResult:
         return self.signals[name]
 
 
+def root_attributes(result: RunResult) -> dict:
+    """The root attributes of a run file (schema version 1 contract, DESIGN.md)."""
+    return {"schema_version": SCHEMA_VERSION, "dpexp_version": __version__, "config": result.config,
+            "overrides": json.dumps(result.overrides), "seed": result.seed, "status": result.status,
+            "created": datetime.now(timezone.utc).isoformat(timespec="seconds"), **result.attrs}
+
+
 def write_run(path: str | Path, result: RunResult, compression: str = "none") -> Path:
     """Write ``result`` to ``path`` (run.h5) atomically; metrics go to the /metrics group's attributes.
 
@@ -50,9 +57,7 @@ def write_run(path: str | Path, result: RunResult, compression: str = "none") ->
     The file is written through h5py's low-level API (:class:`_Writer`), several times faster than
     its high-level objects for the ~20 datasets and ~60 attributes of a run; h5py reads it as usual.
     """
-    root = {"schema_version": SCHEMA_VERSION, "dpexp_version": __version__, "config": result.config,
-            "overrides": json.dumps(result.overrides), "seed": result.seed, "status": result.status,
-            "created": datetime.now(timezone.utc).isoformat(timespec="seconds"), **result.attrs}
+    root = root_attributes(result)
 
     def write(tmp: Path) -> None:
         with _Writer(tmp) as f:

@@ -1,0 +1,111 @@
+"""Long runs streamed to their run file block by block, so a run's memory stays bounded whatever its
+duration (dpexp.budget decides which runs stream).
+
+The engine hands each block's samples to a sink (dpexp.engine.integrate), which appends them to
+resizable, chunked datasets of a temporary run file; the file is renamed onto ``run.h5`` only when it is
+complete (dpexp.atomic), and holds the same datasets, attributes and metrics as a file written whole
+(dpexp.store.write_run), which a test checks. Before the first sample, the file's final size is reserved
+on disk (fallocate, where the file system supports it), so a disk that cannot hold the run fails there,
+with an OSError naming the file, not inside HDF5.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import errno
+import os
+from dataclasses import replace
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from dpexp import engine as eng
+from dpexp.atomic import atomic_write
+from dpexp.budget import log_bytes
+from dpexp.schema import Config
+from dpexp.store import RunResult, root_attributes
+
+STATIC = ("controller/rbf_centers", "controller/rbf_widths", "waves/")  # not time series
+CHUNK_ROWS = 1024  # samples per HDF5 chunk of a streamed dataset
+FALLOC_FL_KEEP_SIZE = 1  # linux/falloc.h: reserve blocks without changing the file's size
+
+
+def _is_series(name: str) -> bool:
+    return not name.startswith(STATIC)
+
+
+def reserve(fd: int, nbytes: int, path: Path) -> None:
+    """Reserve ``nbytes`` of disk for the open file ``fd`` (Linux fallocate, size kept); a file system
+    without fallocate is left as it is. Raises OSError (ENOSPC, EDQUOT, ...) naming ``path``."""
+    libc = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
+    if not hasattr(libc, "fallocate"):
+        return
+    libc.fallocate.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int64, ctypes.c_int64]
+    if libc.fallocate(fd, FALLOC_FL_KEEP_SIZE, 0, nbytes) != 0:
+        code = ctypes.get_errno()
+        if code not in (errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL):
+            raise OSError(code, os.strerror(code), str(path))
+
+
+class _Appender:
+    """Appends each block's named signals (dpexp.runner's names and units) to the open file."""
+
+    def __init__(self, f: h5py.File, cfg: Config, prob, units: dict[str, str], gzip: bool):
+        self.f, self.cfg, self.prob, self.units, self.gzip = f, cfg, prob, units, gzip
+        self.names: set[str] = set()
+
+    def __call__(self, time: np.ndarray, log: np.ndarray, theta: np.ndarray) -> None:
+        from dpexp.runner import _signals
+
+        traj = eng.Trajectory(time, log, theta, "ok", 0, np.zeros(0), np.zeros(0))
+        for name, data in _signals(self.cfg, self.prob, traj).items():
+            if _is_series(name):
+                self._append(name, data)
+
+    def _append(self, name: str, data: np.ndarray) -> None:
+        if name not in self.names:
+            rest = data.shape[1:]
+            gzip = {"compression": "gzip", "compression_opts": 4, "shuffle": True} \
+                if self.gzip and data.ndim >= 2 else {}
+            ds = self.f.create_dataset(name, shape=(0, *rest), maxshape=(None, *rest), dtype=data.dtype,
+                                       chunks=(CHUNK_ROWS, *rest), **gzip)
+            ds.attrs["units"] = self.units.get(name, "")
+            self.names.add(name)
+        ds = self.f[name]
+        n = ds.shape[0]
+        ds.resize(n + data.shape[0], axis=0)
+        ds[n:] = data
+
+
+def _write(tmp: Path, cfg: Config, prob, resolved: str, overrides: list[str], progress, out: dict) -> None:
+    from dpexp.runner import UNITS, finish
+
+    with h5py.File(tmp, "w") as f:
+        reserve(f.id.get_vfd_handle(), int(log_bytes(cfg)[1]) + 2**20, tmp)
+        sink = _Appender(f, cfg, prob, UNITS, cfg.store.compression == "gzip")
+        traj = eng.integrate(prob, progress, sink=sink)
+        result = finish(cfg, prob, traj, resolved, overrides)
+        for key, value in root_attributes(result).items():
+            f.attrs[key] = value
+        for name, data in result.signals.items():
+            if name not in sink.names and not (_is_series(name) and data.shape[:1] == (0,)):
+                f.create_dataset(name, data=data).attrs["units"] = result.units.get(name, "")
+        group = f.create_group("metrics")
+        for key, value in result.metrics.items():
+            group.attrs[key] = value
+        static = {n: d for n, d in result.signals.items() if not _is_series(n)}
+        out["result"] = replace(result, signals=static)
+
+
+def run_streamed(cfg: Config, path: Path, resolved: str, overrides: list[str],
+                 progress=None) -> RunResult:
+    """Simulate validated ``cfg`` with its log streamed to ``path`` (run.h5, atomic); returns the run's
+    result without its time series (they are in the file: dpexp.load_run reads them)."""
+    from dpexp.runner import prepare
+
+    eff, prob = prepare(cfg)
+    out: dict = {}
+    atomic_write(path, lambda tmp: _write(tmp, eff, prob, resolved, overrides, progress, out))
+    return out["result"]
