@@ -5,9 +5,13 @@ Every file is written atomically (dpexp.atomic), so a killed process never leave
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import errno
 import json
 import math
 import os
+import re
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -56,11 +60,15 @@ def write_run(path: str | Path, result: RunResult, compression: str = "none") ->
     ``compression`` "gzip" compresses the large datasets (level 4, shuffled); "none" writes them raw.
     The file is written through h5py's low-level API (:class:`_Writer`), several times faster than
     its high-level objects for the ~20 datasets and ~60 attributes of a run; h5py reads it as usual.
+    A failure while writing (a full disk, say) leaves no file and no temporary, every HDF5 object
+    closed, and raises OSError(errno, strerror, path) whenever the cause has an errno.
     """
     root = root_attributes(result)
+    # the data, its strings and room for the metadata: reserved before HDF5 writes (see _reserve)
+    reserve = sum(v.nbytes for v in result.signals.values()) + len(result.config) * 2 + (64 << 10)
 
     def write(tmp: Path) -> None:
-        with _Writer(tmp) as f:
+        with _Writer(tmp, reserve) as f:
             for key, value in root.items():
                 f.attr(f.fid, key, value)
             for name, data in result.signals.items():
@@ -68,20 +76,50 @@ def write_run(path: str | Path, result: RunResult, compression: str = "none") ->
                 f.dataset(name, data, {"units": result.units.get(name, "")}, gzip=big)
             f.group("metrics", result.metrics)
 
-    return atomic_write(Path(path), write)
+    try:
+        return atomic_write(Path(path), write)
+    except (OSError, RuntimeError) as err:
+        code = disk_errno(err)
+        if code is None:
+            raise
+        raise OSError(code, os.strerror(code), str(path)) from err
+
+
+def disk_errno(err: BaseException) -> int | None:
+    """The errno of an OSError, or the one HDF5 quotes in its message ("errno = 28"), else None."""
+    if isinstance(err, OSError) and err.errno:
+        return err.errno
+    found = re.search(r"errno = (\d+)", str(err))
+    return int(found.group(1)) if found else None
 
 
 class _Writer:
     """A new HDF5 file written with h5py's low-level API: datasets (intermediate groups created),
     groups and attributes stored as h5py's high-level API stores them (str as variable-length UTF-8,
-    Python int as int64, float as float64)."""
+    Python int as int64, float as float64).
+
+    Safe on every error path. HDF5 frees an object whose close fails (a flush meeting a full disk)
+    but keeps its id, and closing that id again (at the latest in HDF5's exit handler) crashes the
+    process. So raw data go straight to the file in each write call (no sieve buffer, no chunk
+    cache), the file is flushed before it is closed, and once any call has failed, HDF5's file
+    descriptor is pointed at an in-memory file (:meth:`_abandon`): the closes that follow cannot
+    fail, and every id is closed, innermost first, before the error goes on.
+    """
 
     _STR = h5py.string_dtype()
     _FAPL = h5p.create(h5p.FILE_ACCESS)
-    _FAPL.set_fclose_degree(h5f.CLOSE_STRONG)  # closing the file id closes anything still open in it
+    _FAPL.set_sieve_buf_size(0)
+    _FAPL.set_cache(0, 0, 0, 0.75)  # no raw-data chunk cache: chunks are written by the write call
 
-    def __init__(self, path: Path):
+    def __init__(self, path: Path, reserve: int = 0):
+        self.path = path
         self.fid = h5f.create(str(path).encode(), h5f.ACC_TRUNC, fapl=self._FAPL)
+        self._abandoned = False
+        try:
+            _reserve(self.fid.get_vfd_handle(), reserve)
+        except BaseException:
+            self._close_abandoned()
+            raise
         self._lcpl = h5p.create(h5p.LINK_CREATE)
         self._lcpl.set_create_intermediate_group(True)
         self._lcpl.set_char_encoding(h5t.CSET_UTF8)
@@ -92,15 +130,34 @@ class _Writer:
         return self
 
     def __exit__(self, kind, err, tb) -> None:
-        """Close the file. Every object id is closed where it was made (try/finally), so the file id is
-        the last one open and closing it ends HDF5's hold on the file even on an error path (an object
-        left open would keep a half-closed file that HDF5's exit handler then crashes on). A close
-        error is raised only when nothing else was."""
+        if kind is not None:
+            self._close_abandoned()
+            return
         try:
+            h5f.flush(self.fid)
+        except BaseException:
+            self._close_abandoned()
+            raise
+        self.fid.close()
+        os.truncate(self.path, os.stat(self.path).st_size)  # give back what was reserved beyond the end
+
+    def _abandon(self) -> None:
+        """Send HDF5's further writes to this file into memory (the temporary is removed anyway)."""
+        if self._abandoned:
+            return
+        self._abandoned = True
+        fd = self.fid.get_vfd_handle()
+        mem = os.memfd_create("dpexp-abandoned") if hasattr(os, "memfd_create") else \
+            os.open(os.devnull, os.O_RDWR)
+        try:
+            os.dup2(mem, fd)
+        finally:
+            os.close(mem)
+
+    def _close_abandoned(self) -> None:
+        self._abandon()
+        with contextlib.suppress(Exception):  # after a failed flush HDF5 frees the file, reports failure
             self.fid.close()
-        except Exception:
-            if kind is None:
-                raise
 
     def attr(self, obj, name: str, value) -> None:
         """Attribute ``name`` = ``value`` (a str or a number) on the object id ``obj``."""
@@ -113,6 +170,9 @@ class _Writer:
         aid = h5a.create(obj, name.encode(), types[0], space)
         try:
             aid.write(data, mtype=types[1])
+        except BaseException:
+            self._abandon()
+            raise
         finally:
             aid.close()
 
@@ -132,6 +192,9 @@ class _Writer:
                 did.write(h5s.ALL, h5s.ALL, data)
             for key, value in attrs.items():
                 self.attr(did, key, value)
+        except BaseException:
+            self._abandon()
+            raise
         finally:
             did.close()
 
@@ -141,8 +204,36 @@ class _Writer:
         try:
             for key, value in attrs.items():
                 self.attr(gid, key, value)
+        except BaseException:
+            self._abandon()
+            raise
         finally:
             gid.close()
+
+
+def _reserve(fd: int, size: int) -> None:
+    """Reserve ``size`` bytes of disk for the file open as ``fd`` without changing its length (Linux
+    fallocate with FALLOC_FL_KEEP_SIZE), so that a full disk or quota shows here, as an OSError,
+    before HDF5 writes; a no-op where the system or the file system cannot reserve."""
+    if size <= 0 or _FALLOCATE is None:
+        return
+    if _FALLOCATE(fd, 1, 0, size) != 0:
+        code = ctypes.get_errno()
+        if code not in (errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL):
+            raise OSError(code, os.strerror(code))
+
+
+def _fallocate():
+    try:
+        fn = ctypes.CDLL(None, use_errno=True).fallocate
+    except (OSError, AttributeError):
+        return None
+    fn.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int64, ctypes.c_int64]
+    fn.restype = ctypes.c_int
+    return fn
+
+
+_FALLOCATE = _fallocate()
 
 
 def write_metrics(path: str | Path, metrics: dict[str, float], units: dict[str, str], status: str,
