@@ -1,61 +1,117 @@
 """Validation of every job of a run or multirun before Hydra starts, so that bad input is one line, exit
-code 2, and nothing written: the overrides (and a sweep file's hydra.sweeper.params) are expanded as
-Hydra's basic sweeper does, each job's config is built and validated, and so is every grid point.
+code 2, and nothing written.
+
+The jobs are the ones Hydra will run: a multirun's overrides and its sweep file's
+``hydra.sweeper.params`` are expanded as Hydra's basic sweeper does (the file's params first, then the
+command line; a key given in both takes the command line's value), each job's config is composed, its
+value overrides applied by Hydra's own code, its ``${...}`` interpolations resolved, and the result
+validated, and so is every grid point. Sweeps without ``-m``, empty sweeps and multiruns of more than
+:data:`MAX_JOBS` jobs are refused. Last, the resource budget (:mod:`dpexp.budget`) sees every job.
 """
 
 from __future__ import annotations
 
 import copy
+import itertools
+import math
+
+MAX_JOBS = 10_000  # jobs of one multirun (each is composed and validated here, then run by Hydra)
 
 
 class PrecheckError(ValueError):
     """A bad job of the run; ``str(err)`` is one line naming the field and what is allowed."""
+
+    def __init__(self, message: object) -> None:
+        super().__init__(" ".join(str(message).splitlines()))
 
 
 def _composition_error(err: Exception) -> str:
     """One line from a Hydra composition or override error."""
     text = str(err).strip()
     lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
-    if "Could not find" in text and "Available options" in text:
+    if "Could not find '" in text and "Available options" in text:
         group = text.split("Could not find '")[1].split("'")[0]
         name, _, choice = group.rpartition("/")
         start = next(i for i, ln in enumerate(lines) if ln.startswith("Available")) + 1
-        opts = []
-        for ln in lines[start:]:
-            if ln.startswith("Config search path"):
-                break
-            opts.append(ln)
+        opts = list(itertools.takewhile(lambda ln: not ln.startswith("Config search path"), lines[start:]))
         return f"{name}: '{choice}' is not a known option; allowed: {', '.join(opts)}"
-    if text.startswith("Could not override"):
+    if text.startswith("Could not override") and text.count("'") >= 2:
         from dpexp.validation import allowed_keys
 
         key = text.split("'")[1]
         return f"{key}: unknown key; allowed: {', '.join(allowed_keys(key)) or 'see dpexp/conf'}"
-    return "; ".join(lines[:2])
+    return "; ".join(lines[:2]) or type(err).__name__
 
 
-def _sweeper_params(overrides: list[str]) -> list[str]:
-    """hydra.sweeper.params of the composed config (e.g. from +sweep=NAME) as override strings; the
-    command line wins for a key given in both (as in Hydra's basic sweeper)."""
-    from dpexp.api import compose
-
-    cfg = compose(overrides, return_hydra_config=True)
-    params = cfg.hydra.sweeper.get("params") or {}
-    given = {o.split("=")[0].lstrip("+~") for o in overrides}
-    return [f"{k}={v}" for k, v in params.items() if k not in given]
-
-
-def _expand(overrides: list[str]) -> list[list[str]]:
-    """Every job of a multirun: Hydra's basic-sweeper expansion of the sweep overrides and params."""
-    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+def _parser():
+    """Hydra's override parser with a config loader of dpexp's configs (for ``glob(...)`` of groups)."""
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    parser = OverridesParser.create()
+    from dpexp.api import CONF_DIR
+
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        loader = GlobalHydra.instance().config_loader()
+    return OverridesParser.create(config_loader=loader)
+
+
+def _sweeper_params(fixed: list[str]) -> list[str]:
+    """hydra.sweeper.params of the composed config (e.g. from +sweep=NAME) as override strings."""
+    from dpexp.api import compose
+
+    params = compose(fixed, return_hydra_config=True).hydra.sweeper.get("params") or {}
+    return [f"{k}={v}" for k, v in params.items()]
+
+
+def _check_sweeps(parsed: list) -> None:
+    """Sweeps that Hydra's basic sweeper cannot run, that give no job, or more than MAX_JOBS jobs."""
+    sizes: dict[str, int] = {}
+    for o in parsed:
+        key, text = o.get_key_element(), (o.input_line or "").partition("=")[2]
+        if not o.is_sweep_override():
+            sizes.pop(key, None)  # a plain value after a sweep of the same key replaces it
+            continue
+        if o.is_hydra_override():
+            raise PrecheckError(f"{key}: '{text}' sweeps over Hydra's own configuration, which Hydra "
+                                "does not support; allowed: one value")
+        if not o.is_discrete_sweep():
+            raise PrecheckError(f"{key}: '{text}' is not supported by the basic sweeper; allowed: a,b,c, "
+                                "choice(a,b), range(start,stop,step) or glob(...)")
+        try:
+            n = sum(1 for _ in itertools.islice(o.sweep_string_iterator(), MAX_JOBS + 1))
+        except Exception as err:  # noqa: BLE001 - e.g. range(0,1,0): Hydra's own error, as one line
+            raise PrecheckError(f"{key}: '{text}' is not a valid sweep ({err})") from None
+        if n == 0:
+            raise PrecheckError(f"{key}: '{text}' is an empty sweep; allowed: one or more values")
+        sizes[key] = n
+    if math.prod(sizes.values()) > MAX_JOBS:
+        key = max(sizes, key=sizes.__getitem__)
+        raise PrecheckError(f"{key}: the multirun would have more than {MAX_JOBS} jobs; allowed: at most "
+                            f"{MAX_JOBS} in one multirun (split it into several)")
+
+
+def _expand(overrides: list[str], parser=None) -> list[list[str]]:
+    """Every job of a multirun as Hydra's basic sweeper makes them (BasicSweeper.sweep: the sweep file's
+    params, then the command line; split_arguments keeps one entry per key, the last value winning)."""
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+
+    parser = parser or _parser()
     parsed = parser.parse_overrides(overrides)
     fixed = [o.input_line for o in parsed if not o.is_sweep_override()]
-    parsed = parser.parse_overrides([*overrides, *_sweeper_params(fixed)])
+    parsed = parser.parse_overrides([*_sweeper_params(fixed), *overrides])
+    _check_sweeps(parsed)
     batches = BasicSweeper.split_arguments(parsed, None)
-    return [list(job) for batch in batches for job in batch] or [[]]
+    return [list(job) for batch in batches for job in batch]
+
+
+def _no_sweeps(parsed: list) -> None:
+    """A sweep in a single run: Hydra would stop with its own message; this one says to add -m."""
+    for o in parsed:
+        if o.is_sweep_override():
+            key, text = o.get_key_element(), (o.input_line or "").partition("=")[2]
+            raise PrecheckError(f"{key}: '{text}' is a sweep, which needs -m (dpexp run -m ...); allowed "
+                                "without -m: one value (a list is written [a,b], a string with commas 'a,b')")
 
 
 def _is_group(override: str) -> bool:
@@ -65,42 +121,97 @@ def _is_group(override: str) -> bool:
     return "." not in key or "/" in key or key.startswith("hydra.")
 
 
-def _apply(cfg: dict, override) -> None:
-    """Apply a parsed value override to a plain config, as Hydra would (``+`` adds, ``~`` deletes)."""
-    *parents, leaf = override.key_or_group.split(".")
-    node = cfg
-    for part in parents:
-        node = node.get(part) if isinstance(node, dict) else None
-        if node is None:
-            break
-    if not isinstance(node, dict) or (leaf not in node and not override.is_add()):
-        from dpexp.validation import allowed_keys
+def _override_error(o, err: Exception, law: object) -> str:
+    """One line for an override that Hydra cannot apply to the composed config."""
+    from dpexp.validation import allowed_keys
 
-        key = override.key_or_group
-        law = cfg.get("controller", {}).get("name", "proposed")
-        allowed = ", ".join(allowed_keys(key, law)) or "see dpexp/conf"
-        raise PrecheckError(f"{key}: unknown key; allowed: {allowed}")
-    if override.is_delete():
-        node.pop(leaf, None)
-    else:
-        node[leaf] = override.value()
+    key, text = o.key_or_group, str(err)
+    if text.startswith("Could not override"):
+        return f"{key}: unknown key; allowed: {', '.join(allowed_keys(key, law)) or 'see dpexp/conf'}"
+    if text.startswith("Could not append"):
+        return f"{key}: already in the config; set it with {o.input_line[1:]} (or force with +{o.input_line})"
+    cause = err.__cause__ or err
+    return f"{getattr(cause, 'full_key', '') or key}: {str(cause).strip().splitlines()[0]}"
 
 
-def _job_config(job: list[str], cache: dict) -> dict:
-    """The plain config of one job: one composition per distinct set of group choices, then the value
-    overrides applied to a copy (much cheaper than composing every job of a large sweep)."""
-    from hydra.core.override_parser.overrides_parser import OverridesParser
+def _composed(groups: tuple, cache: dict) -> tuple:
+    """(composed config with hydra node, plain unresolved job config, the same resolved or None when it
+    has interpolations) for one set of group choices, composed once."""
+    from hydra.core.hydra_config import HydraConfig
     from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
 
     from dpexp.api import compose
 
-    groups = tuple(o for o in job if _is_group(o))
     if groups not in cache:
-        cache[groups] = OmegaConf.to_container(compose(list(groups)), resolve=True)
-    cfg = copy.deepcopy(cache[groups])
-    for override in OverridesParser.create().parse_overrides([o for o in job if not _is_group(o)]):
-        _apply(cfg, override)
+        full = compose(list(groups), return_hydra_config=True)
+        base = OmegaConf.to_container(full, resolve=False)
+        base.pop("hydra", None)
+        HydraConfig.instance().set_config(full)
+        try:
+            plain = OmegaConf.to_container(OmegaConf.create(base), resolve=True)
+        except OmegaConfBaseException:
+            plain = None
+        cache[groups] = (full, base, plain if plain == base else None)
+    if cache.get("hydra") is not cache[groups][0]:
+        HydraConfig.instance().set_config(cache[groups][0])  # for ${hydra:...} interpolations
+        cache["hydra"] = cache[groups][0]
+    return cache[groups]
+
+
+def _plain_value(value) -> bool:
+    """A value that Hydra sets as it is: no mapping (Hydra merges those), no ${...} interpolation."""
+    if isinstance(value, list):
+        return all(_plain_value(v) for v in value)
+    return not isinstance(value, dict) and not (isinstance(value, str) and "${" in value)
+
+
+def _fast(values: list, plain: dict | None) -> dict | None:
+    """The job config by plain dict updates when Hydra's would give the same (existing keys set to
+    plain values in a config without interpolations); else None. Much cheaper than OmegaConf."""
+    if plain is None:
+        return None
+    cfg = copy.deepcopy(plain)
+    for o in values:
+        *parents, leaf = o.key_or_group.split(".")
+        node = cfg
+        for part in parents:
+            node = node.get(part) if isinstance(node, dict) else None
+        if (o.is_add() or o.is_delete() or o.is_force_add() or o.package is not None
+                or not isinstance(node, dict) or leaf not in node or not _plain_value(o.value())):
+            return None
+        node[leaf] = o.value()
     return cfg
+
+
+def _job_config(job: list[str], cache: dict, parser) -> tuple[dict, object]:
+    """The resolved plain config of one job and its composed config with the hydra node: one
+    composition per distinct set of group choices, then the value overrides applied to a copy by
+    Hydra's own code and the ``${...}`` interpolations resolved (hydra: resolvers included)."""
+    from hydra._internal.config_loader_impl import ConfigLoaderImpl
+    from hydra.errors import ConfigCompositionException
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    full, base, plain = _composed(tuple(o for o in job if _is_group(o)), cache)
+    values = parser.parse_overrides([o for o in job if not _is_group(o)])
+    fast = _fast(values, plain)
+    if fast is not None:
+        return fast, full
+    cfg = OmegaConf.create(base)
+    OmegaConf.set_struct(cfg, True)
+    ctl = base.get("controller")
+    law = ctl.get("name") if isinstance(ctl, dict) else None
+    for o in values:
+        try:
+            ConfigLoaderImpl._apply_overrides_to_config([o], cfg)
+        except ConfigCompositionException as err:
+            raise PrecheckError(_override_error(o, err, law)) from None
+    try:
+        return OmegaConf.to_container(cfg, resolve=True), full
+    except OmegaConfBaseException as err:
+        key = getattr(err, "full_key", "") or "config"
+        raise PrecheckError(f"{key}: {str(err).splitlines()[0]}") from None
 
 
 def _check_hydro(cfg) -> None:
@@ -120,31 +231,71 @@ def _check_hydro(cfg) -> None:
         raise PrecheckError(f"ship.fluid_memory: no *ABC.mat fit beside {ship.hydro_file}; allowed: false")
 
 
+def _grid_size(cfg: dict) -> int:
+    """Validate every point of the job's grid; the number of points (1 without a grid)."""
+    from omegaconf import OmegaConf
+
+    from dpexp.sweep import grid_points
+    from dpexp.validation import ConfigError, validate
+
+    if cfg.get("grid") is None:
+        return 1
+    points = grid_points(OmegaConf.create(cfg))
+    keys = tuple(cfg["grid"]["params"])
+    for _, point in points:
+        try:
+            validate(point)
+        except ConfigError as err:
+            text = str(err)
+            raise PrecheckError(f"grid.params.{text}" if text.startswith(keys) else text) from None
+    return len(points)
+
+
+def _check_budget(typed_jobs: list) -> None:
+    """The resource budget of every job (dpexp/budget.py, when present)."""
+    try:
+        from dpexp.budget import check_resources
+    except ModuleNotFoundError as err:
+        if err.name != "dpexp.budget":
+            raise
+        return
+    check_resources(typed_jobs)  # resource budget: (typed Config, grid points) per job
+
+
 def check_overrides(overrides: list[str], multirun: bool) -> int:
     """Validate every job (and every grid point) the overrides describe; returns the number of jobs.
 
     Raises PrecheckError (one line) on the first bad one, before anything is written.
     """
     from hydra.errors import HydraException
-    from omegaconf import OmegaConf
     from omegaconf.errors import OmegaConfBaseException
 
-    from dpexp.sweep import grid_points
     from dpexp.validation import ConfigError, validate
 
     cache: dict = {}
+    typed_jobs = []
     try:
-        jobs = _expand(overrides) if multirun else [overrides]
+        parser = _parser()
+        if multirun:
+            jobs = _expand(overrides, parser)
+        else:
+            _no_sweeps(parser.parse_overrides(overrides))
+            jobs = [overrides]
         for job in jobs:
-            cfg = _job_config(job, cache)
-            _check_hydro(validate(cfg))
-            if cfg.get("grid") is not None:
-                for _, point in grid_points(OmegaConf.create(cfg)):
-                    validate(point)
+            cfg, full = _job_config(job, cache, parser)
+            if not multirun and full.hydra.sweeper.get("params"):
+                raise PrecheckError("hydra.sweeper.params: a sweep file (+sweep=NAME) needs -m "
+                                    "(dpexp run -m ...); allowed without -m: no sweep file")
+            typed = validate(cfg)
+            _check_hydro(typed)
+            typed_jobs.append((typed, _grid_size(cfg)))
+        _check_budget(typed_jobs)
     except ConfigError as err:
         raise PrecheckError(str(err)) from None
     except (HydraException, OmegaConfBaseException) as err:
         raise PrecheckError(_composition_error(err)) from None
     except (KeyError, ValueError) as err:
+        if isinstance(err, PrecheckError):
+            raise
         raise PrecheckError(str(err).strip("'")) from None
     return len(jobs)

@@ -1,46 +1,95 @@
 """Validation of a composed config: typed dataclasses, or one line naming the bad field.
 
 It checks unknown keys (including keys added with ``+key=...``), missing mandatory values (``???``),
-types, choices, positivity of gains, widths and times, and symmetric positive definiteness of M, K1 and
-K2 (K1, K2 are diagonals: positive entries).
+types, choices, and that every number is finite and inside its documented range
+(:data:`dpexp.schema.RANGES`), then the relations between fields (:mod:`dpexp.checks`: durations whole
+multiples of the step, M symmetric positive definite, the initial state inside the divergence limits,
+grids). It never raises anything but :class:`ConfigError`, whatever the plain data given.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import re
 from functools import cache
-from pathlib import Path
 from typing import Any, Union, get_args, get_origin, get_type_hints
 
-import numpy as np
 from omegaconf import MISSING, DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from dpexp.schema import (
-    CHOICES,
-    CONTROLLERS,
-    GROUPS,
-    OPTIONAL_GROUPS,
-    Config,
-    OpenLoopConfig,
-    ProposedConfig,
-    SeaConfig,
-)
+from dpexp.schema import CONTROLLERS, GROUPS, OPTIONAL_GROUPS, RANGES, Config, ProposedConfig, Range
 
 
 class ConfigError(ValueError):
     """A bad configuration value; ``str(err)`` is a single line naming the field."""
 
+    def __init__(self, message: object) -> None:
+        super().__init__(" ".join(str(message).splitlines()))
 
-def _number(value: Any, path: str, kind: type) -> float | int:
+
+def show(value: Any) -> str:
+    """A value as written in a message: its repr, shortened to 60 characters."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _fmt(x: float) -> str:
+    return str(x) if isinstance(x, int) else f"{x:g}"
+
+
+def range_of(path: str) -> Range | None:
+    """The documented range of a dotted field (``sim.eta0[2]``, ``ship.M[0][1]``), or None."""
+    return RANGES.get(path) or RANGES.get(re.sub(r"(\[\d+\])+$", "", path))
+
+
+def range_text(path: str, rng: Range) -> str:
+    """``0 <= hs <= 30 m`` for ``sea.waves.hs``."""
+    name = path.rsplit(".", 1)[-1]
+    text = f"{_fmt(rng.low)} {'<' if rng.open_low else '<='} {name} <= {_fmt(rng.high)}"
+    return f"{text} {rng.unit}".rstrip()
+
+
+def _allowed(path: str) -> str:
+    rng = range_of(path)
+    return f"; allowed: {range_text(path, rng)}" if rng else ""
+
+
+def in_range(value: float, path: str) -> None:
+    """ConfigError unless ``value`` is inside the documented range of ``path`` (NaN never is)."""
+    rng = range_of(path)
+    if rng is None:
+        return
+    above = rng.low < value if rng.open_low else rng.low <= value
+    if not (above and value <= rng.high):
+        raise ConfigError(f"{path}: {show(value)} is not allowed; allowed: {range_text(path, rng)}")
+
+
+def number(value: Any, path: str, kind: type) -> float | int:
+    """``value`` as an int or a float (bools and strings refused), or ConfigError naming ``path``."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         what = "an integer" if kind is int else "a number"
-        raise ConfigError(f"{path}: expected {what}, got {value!r}")
+        raise ConfigError(f"{path}: expected {what}, got {show(value)}{_allowed(path)}")
     if kind is int:
         if isinstance(value, float) and not value.is_integer():
-            raise ConfigError(f"{path}: expected an integer, got {value!r}")
+            raise ConfigError(f"{path}: expected an integer, got {show(value)}{_allowed(path)}")
         return int(value)
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:  # an int beyond the float range
+        raise ConfigError(f"{path}: {show(value)} is not allowed{_allowed(path)}") from None
+
+
+def _text(value: Any, path: str) -> str:
+    if not isinstance(value, (str, int, float)) or isinstance(value, bool):
+        raise ConfigError(f"{path}: expected a string, got {show(value)}")
+    text = str(value)
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:  # e.g. undecodable bytes of a command line
+        raise ConfigError(f"{path}: {show(text)} is not valid UTF-8 text") from None
+    if "\x00" in text:
+        raise ConfigError(f"{path}: {show(text)} contains a NUL character")
+    return text
 
 
 def _convert(value: Any, hint: Any, path: str) -> Any:
@@ -53,31 +102,29 @@ def _convert(value: Any, hint: Any, path: str) -> Any:
     if hint is Any:
         return value
     if hint in (int, float):
-        return _number(value, path, hint)
+        return number(value, path, hint)
     if hint is bool:
         if not isinstance(value, bool):
-            raise ConfigError(f"{path}: expected true or false, got {value!r}")
+            raise ConfigError(f"{path}: expected true or false, got {show(value)}")
         return value
     if hint is str:
-        if not isinstance(value, (str, int, float)) or isinstance(value, bool):
-            raise ConfigError(f"{path}: expected a string, got {value!r}")
-        return str(value)
+        return _text(value, path)
     if origin is list:
         if not isinstance(value, (list, tuple)):
-            raise ConfigError(f"{path}: expected a list, got {value!r}")
+            raise ConfigError(f"{path}: expected a list, got {show(value)}")
         return [_convert(v, args[0], f"{path}[{i}]") for i, v in enumerate(value)]
     if origin is dict:
         if not isinstance(value, dict):
-            raise ConfigError(f"{path}: expected a mapping, got {value!r}")
+            raise ConfigError(f"{path}: expected a mapping, got {show(value)}")
         return {str(k): _convert(v, args[1], f"{path}.{k}") for k, v in value.items()}
-    raise TypeError(f"{path}: schema type {hint} is not supported")
+    raise ConfigError(f"{path}: schema type {hint} is not supported")
 
 
 def _build(node: Any, schema: type, path: str) -> Any:
     """The dataclass ``schema`` from a plain mapping: unknown keys, missing values and types checked."""
     fields = {f.name: f for f in dataclasses.fields(schema)}
     if not isinstance(node, dict):
-        raise ConfigError(f"{path}: expected a mapping with keys {', '.join(fields)}")
+        raise ConfigError(f"{path}: expected a mapping with keys {', '.join(fields)}, got {show(node)}")
     for key in node:
         if key not in fields:
             raise ConfigError(f"{path}.{key}: unknown key; allowed: {', '.join(fields)}")
@@ -88,7 +135,7 @@ def _build(node: Any, schema: type, path: str) -> Any:
             if f.default is MISSING:
                 raise ConfigError(f"{path}.{name}: missing mandatory value")
             continue
-        if node[name] == "???":
+        if isinstance(node[name], str) and node[name] == "???":
             raise ConfigError(f"{path}.{name}: missing mandatory value")
         values[name] = _convert(node[name], hints[name], f"{path}.{name}")
     return schema(**values)
@@ -99,121 +146,17 @@ def _hints(schema: type) -> dict[str, Any]:
     return get_type_hints(schema)
 
 
-def _vector(value: list[float], path: str, n: int = 3, positive: bool = False) -> None:
-    if len(value) != n:
-        raise ConfigError(f"{path}: expected {n} values, got {len(value)}")
-    if not np.all(np.isfinite(value)):
-        raise ConfigError(f"{path}: values must be finite")
-    if positive and not all(v > 0 for v in value):
-        raise ConfigError(f"{path}: every entry must be > 0 (got {list(value)})")
-
-
-def _positive(value: float, path: str, allow_zero: bool = False) -> None:
-    ok = value >= 0 if allow_zero else value > 0
-    if not (ok and np.isfinite(value)):
-        raise ConfigError(f"{path}: must be {'>= 0' if allow_zero else '> 0'} (got {value})")
-
-
-def _matrix(value: list[Any], path: str, spd: bool) -> None:
-    try:
-        mat = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        mat = np.zeros(0)
-    if mat.shape != (3, 3) or not np.all(np.isfinite(mat)):
-        raise ConfigError(f"{path}: expected a finite 3x3 matrix of numbers, e.g. [[1,0,0],[0,1,0],[0,0,1]]")
-    if spd:
-        if not np.allclose(mat, mat.T, rtol=1e-9, atol=0.0):
-            raise ConfigError(f"{path}: must be symmetric positive definite (it is not symmetric)")
-        if np.linalg.eigvalsh(mat).min() <= 0:
-            raise ConfigError(f"{path}: must be symmetric positive definite (an eigenvalue is <= 0)")
-
-
-def _check_values(cfg: Config) -> None:
-    """Range checks that types alone cannot express."""
-    for key, allowed in CHOICES.items():
-        group, *rest = key.split(".")
-        value = getattr(cfg, group)
-        for part in rest:
-            value = getattr(value, part)
-        if value not in allowed:
-            raise ConfigError(f"{key}: '{value}' is not allowed; allowed: {', '.join(allowed)}")
-    ship, sim, sea, sen, ctl = cfg.ship, cfg.sim, cfg.sea, cfg.sensors, cfg.controller
-    for name in ("Lpp", "B", "T", "mass"):
-        _positive(getattr(ship, name), f"ship.{name}")
-    _matrix(ship.M, "ship.M", spd=True)
-    if ship.hydro_file is not None:
-        path = Path(ship.hydro_file).expanduser()
-        if path.suffix != ".mat" or not path.is_file():
-            raise ConfigError(f"ship.hydro_file: '{ship.hydro_file}' is not an existing .mat file; allowed: "
-                              "the path of an MSS vessel file (e.g. supply.mat) or null")
-    if ship.matrices != "config" and not ship.hydro_file:
-        raise ConfigError(f"ship.matrices: '{ship.matrices}' reads M and D from ship.hydro_file, which is "
-                          "not set; allowed without it: config")
-    _matrix(ship.D, "ship.D", spd=False)
-    for name in ("AF", "AL", "Loa"):
-        _positive(getattr(ship.wind, name), f"ship.wind.{name}")
-    _positive(ship.crossflow_cd, "ship.crossflow_cd")
-    if ship.fluid_memory and not ship.hydro_file:
-        raise ConfigError("ship.fluid_memory: true needs ship.hydro_file (an MSS file with its *ABC.mat "
-                          "fit); allowed without it: false")
-    for name in ("duration", "dt", "log_dt", "max_position", "max_velocity"):
-        _positive(getattr(sim, name), f"sim.{name}")
-    if sim.duration < sim.dt or abs(sim.duration / sim.dt - round(sim.duration / sim.dt)) > 1e-9:
-        raise ConfigError(f"sim.duration: must be a whole multiple of sim.dt = {sim.dt} (got {sim.duration})")
-    if sim.log_dt < sim.dt or abs(sim.log_dt / sim.dt - round(sim.log_dt / sim.dt)) > 1e-9:
-        raise ConfigError(f"sim.log_dt: must be a whole multiple of sim.dt = {sim.dt} (got {sim.log_dt})")
-    if sim.seed < 0:
-        raise ConfigError(f"sim.seed: must be >= 0 (got {sim.seed})")
-    for name in ("eta0", "nu0", "eta_d"):
-        _vector(getattr(sim, name), f"sim.{name}")
-    _vector(sim.settle_band, "sim.settle_band", positive=True)
-    _check_sea(sea)
-    _vector(sen.noise_std, "sensors.noise_std")
-    if min(sen.noise_std) < 0:
-        raise ConfigError(f"sensors.noise_std: every entry must be >= 0 (got {list(sen.noise_std)})")
-    _positive(sen.lowpass_T, "sensors.lowpass_T", allow_zero=True)
-    for name in ("notch_num", "notch_den"):
-        _vector(getattr(sen, name), f"sensors.{name}", positive=True)
-    _check_controller(ctl)
-
-
-def _check_sea(sea: SeaConfig) -> None:
-    for name in ("speed",):
-        _positive(sea.current.speed, f"sea.current.{name}", allow_zero=True)
-        _positive(sea.wind.speed, f"sea.wind.{name}", allow_zero=True)
-    if sea.waves.enabled:
-        for name in ("hs", "omega_p", "heading_step", "n_freq", "n_dir"):
-            _positive(getattr(sea.waves, name), f"sea.waves.{name}")
-        if sea.waves.gamma is not None:
-            _positive(sea.waves.gamma, "sea.waves.gamma")
-    for name in ("b0", "T", "std"):
-        _vector(getattr(sea.bias, name), f"sea.bias.{name}")
-    _vector(sea.bias.T, "sea.bias.T", positive=True)
-    if min(sea.bias.std) < 0:
-        raise ConfigError(f"sea.bias.std: every entry must be >= 0 (got {list(sea.bias.std)})")
-
-
-def _check_controller(ctl: Any) -> None:
-    if isinstance(ctl, OpenLoopConfig):
-        _vector(ctl.tau, "controller.tau")
-        return
-    for name in ("K1", "K2", "Gamma", "sigma"):
-        _vector(getattr(ctl, name), f"controller.{name}", positive=True)
-    for name in ("K1_scale", "K2_scale", "Gamma_scale"):
-        _positive(getattr(ctl, name), f"controller.{name}")
-    if ctl.nodes < 1:
-        raise ConfigError(f"controller.nodes: must be >= 1 (got {ctl.nodes})")
-    _vector(ctl.center_low, "controller.center_low", n=6)
-    _vector(ctl.center_high, "controller.center_high", n=6)
-    _positive(ctl.width, "controller.width")
-    if isinstance(ctl, ProposedConfig):
-        _vector(ctl.dead_zone, "controller.dead_zone")
-        if min(ctl.dead_zone) < 0:
-            raise ConfigError(f"controller.dead_zone: every entry must be >= 0 (got {list(ctl.dead_zone)})")
-        _positive(ctl.dead_zone_scale, "controller.dead_zone_scale", allow_zero=True)
-        for name in ("rho", "gamma1", "delta_hat0"):
-            _positive(getattr(ctl, name), f"controller.{name}")
-        _positive(ctl.gamma2, "controller.gamma2", allow_zero=True)
+def _plain(cfg: Any) -> dict:
+    """A DictConfig resolved to plain data (interpolation errors as ConfigError), without ``hydra``."""
+    if isinstance(cfg, DictConfig):
+        try:
+            cfg = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)
+        except OmegaConfBaseException as err:
+            key = getattr(err, "full_key", "") or "config"
+            raise ConfigError(f"{key}: {str(err).splitlines()[0]}") from None
+    if not isinstance(cfg, dict):
+        raise ConfigError(f"config: expected a mapping of config groups, got {show(cfg)}")
+    return {k: v for k, v in cfg.items() if k != "hydra"}
 
 
 def validate(cfg: DictConfig | dict) -> Config:
@@ -221,26 +164,22 @@ def validate(cfg: DictConfig | dict) -> Config:
 
     Parameters
     ----------
-    cfg : DictConfig
-        The composed job config (without the ``hydra`` node).
+    cfg : DictConfig or dict
+        The composed job config (a ``hydra`` node is ignored), or the same as plain data.
 
     Returns
     -------
     Config
-        Frozen dataclasses, SI-free as in YAML (degrees and kN stay as written).
+        Dataclasses with the values as in YAML (degrees and kN stay as written).
 
     Raises
     ------
     ConfigError
-        One line naming the first bad field and what is allowed.
+        One line naming the first bad field and what is allowed (never any other exception).
     """
-    if isinstance(cfg, DictConfig):
-        try:
-            cfg = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)
-        except OmegaConfBaseException as err:
-            key = getattr(err, "full_key", "") or "config"
-            raise ConfigError(f"{key}: {str(err).splitlines()[0]}") from None
-    cfg = {k: v for k, v in cfg.items() if k != "hydra"}
+    from dpexp.checks import check_values
+
+    cfg = _plain(cfg)
     allowed = [*GROUPS, "controller", *OPTIONAL_GROUPS]
     for key in cfg:
         if key not in allowed:
@@ -252,14 +191,14 @@ def validate(cfg: DictConfig | dict) -> Config:
         parts[group] = _build(cfg[group], schema, group)
     ctl = cfg.get("controller")
     name = ctl.get("name") if isinstance(ctl, dict) else None
-    if name not in CONTROLLERS:
-        raise ConfigError(f"controller.name: '{name}' is not allowed; allowed: {', '.join(CONTROLLERS)}")
+    if not isinstance(name, str) or name not in CONTROLLERS:
+        raise ConfigError(f"controller.name: {show(name)} is not allowed; allowed: {', '.join(CONTROLLERS)}")
     parts["controller"] = _build(ctl, CONTROLLERS[name], "controller")
     for group, schema in OPTIONAL_GROUPS.items():
         if cfg.get(group) is not None:
             parts[group] = _build(cfg[group], schema, group)
     typed = Config(**parts)
-    _check_values(typed)
+    check_values(typed)
     return typed
 
 
@@ -269,13 +208,11 @@ def allowed_keys(path: str, controller: str = "proposed") -> list[str]:
     parts = path.split(".")[:-1]
     if not parts:
         return [*GROUPS, "controller", *OPTIONAL_GROUPS]
-    schema: Any = GROUPS.get(parts[0]) or OPTIONAL_GROUPS.get(parts[0]) or CONTROLLERS.get(controller,
-                                                                                           ProposedConfig)
+    law = CONTROLLERS.get(controller, ProposedConfig) if isinstance(controller, str) else ProposedConfig
+    schema: Any = GROUPS.get(parts[0]) or OPTIONAL_GROUPS.get(parts[0]) or law
     for part in parts[1:]:
         hints = get_type_hints(schema)
         if part not in hints or not dataclasses.is_dataclass(hints[part]):
             return []
         schema = hints[part]
     return [f.name for f in dataclasses.fields(schema)]
-
-

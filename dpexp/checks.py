@@ -1,0 +1,165 @@
+"""Value checks of a typed config, called by :func:`dpexp.validation.validate`: choices, every number of
+the schema inside its documented range (:data:`dpexp.schema.RANGES`), then the relations between fields.
+Each failure is a one-line :class:`~dpexp.validation.ConfigError` naming the field and what is allowed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dpexp.schema import CHOICES, LENGTHS, MAX_GRID_POINTS, RANGES, Config, GridConfig, ShipConfig, SimConfig
+from dpexp.validation import ConfigError, in_range, number, range_text, show
+
+MATRICES = ("ship.M", "ship.D")
+GRID_MODES = ("product", "zip")
+
+
+def check_values(cfg: Config) -> None:
+    """Choices, ranges and relations of a typed config; ConfigError (one line) on the first bad one."""
+    for key, allowed in CHOICES.items():
+        group, *rest = key.split(".")
+        value = getattr(cfg, group)
+        for part in rest:
+            value = getattr(value, part)
+        if value not in allowed:
+            raise ConfigError(f"{key}: {show(value)} is not allowed; allowed: {', '.join(allowed)}")
+    for f in dataclasses.fields(cfg):
+        if f.name != "grid":
+            check_ranges(getattr(cfg, f.name), f.name)
+    _check_ship(cfg.ship)
+    _check_sim(cfg.sim)
+    w = cfg.sea.waves
+    if w.enabled and w.hs <= 0:
+        raise ConfigError(f"sea.waves.hs: {show(w.hs)} is not allowed with sea.waves.enabled: true; allowed: "
+                          f"{range_text('sea.waves.hs', RANGES['sea.waves.hs'])} and > 0, or enabled: false")
+    if not cfg.paths.runs.strip():
+        raise ConfigError("paths.runs: empty path; allowed: a directory, e.g. runs")
+    if cfg.grid is not None:
+        check_grid(cfg.grid, cfg)
+
+
+def check_ranges(node: Any, path: str) -> None:
+    """Every number of a dataclass tree (every entry of its lists and matrices) inside its documented
+    range, and every list of its length (:data:`dpexp.schema.LENGTHS`, else 3)."""
+    for f in dataclasses.fields(node):
+        value, key = getattr(node, f.name), f"{path}.{f.name}"
+        if dataclasses.is_dataclass(value):
+            check_ranges(value, key)
+        elif key in MATRICES:
+            matrix(value, key)
+        elif isinstance(value, list) and key in RANGES:
+            n = LENGTHS.get(key, 3)
+            if len(value) != n:
+                raise ConfigError(f"{key}: expected {n} values, got {len(value)} ({show(value)})")
+            for i, v in enumerate(value):
+                in_range(v, f"{key}[{i}]")
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            in_range(value, key)
+
+
+def matrix(value: Any, path: str) -> np.ndarray:
+    """A 3x3 matrix of numbers, each inside the range of ``path``, as an array."""
+    rows = value if isinstance(value, (list, tuple)) else ()
+    if len(rows) != 3 or not all(isinstance(r, (list, tuple)) and len(r) == 3 for r in rows):
+        raise ConfigError(f"{path}: expected a 3x3 matrix of numbers, e.g. [[1,0,0],[0,1,0],[0,0,1]], "
+                          f"got {show(value)}")
+    for i, row in enumerate(rows):
+        for j, v in enumerate(row):
+            in_range(number(v, f"{path}[{i}][{j}]", float), f"{path}[{i}][{j}]")
+    return np.array(rows, dtype=float)
+
+
+def _check_ship(ship: ShipConfig) -> None:
+    """M symmetric positive definite and invertible; D's diagonal >= 0; the hydro file and its uses."""
+    M = np.array(ship.M, dtype=float)
+    if not np.allclose(M, M.T, rtol=1e-9, atol=0.0):
+        raise ConfigError("ship.M: must be symmetric positive definite (it is not symmetric)")
+    eig = np.linalg.eigvalsh(M)
+    if eig.min() <= 1e-12 * eig.max():
+        raise ConfigError("ship.M: must be symmetric positive definite (an eigenvalue is <= 0, or below "
+                          "1e-12 of the largest: numerically singular)")
+    for i in range(3):
+        if ship.D[i][i] < 0:
+            raise ConfigError(f"ship.D[{i}][{i}]: {show(ship.D[i][i])} is not allowed; allowed: >= 0 "
+                              "(damping on the diagonal)")
+    if ship.hydro_file is not None:
+        try:
+            path = Path(ship.hydro_file).expanduser()
+            ok = path.suffix == ".mat" and path.is_file()
+        except (OSError, RuntimeError, ValueError):  # a name too long, an unknown ~user, ...
+            ok = False
+        if not ok:
+            raise ConfigError(f"ship.hydro_file: {show(ship.hydro_file)} is not an existing .mat file; "
+                              "allowed: the path of an MSS vessel file (e.g. supply.mat) or null")
+    if ship.matrices != "config" and not ship.hydro_file:
+        raise ConfigError(f"ship.matrices: '{ship.matrices}' reads M and D from ship.hydro_file, which is "
+                          "not set; allowed without it: config")
+    if ship.fluid_memory and not ship.hydro_file:
+        raise ConfigError("ship.fluid_memory: true needs ship.hydro_file (an MSS file with its *ABC.mat "
+                          "fit); allowed without it: false")
+
+
+def whole_multiple(value: float, dt: float, path: str) -> None:
+    """ConfigError unless ``value`` (s) is a whole multiple (>= 1) of the step ``dt``."""
+    r = value / dt
+    if value < dt or abs(r - round(r)) > max(1e-9, 1e-12 * r):
+        raise ConfigError(f"{path}: {show(value)} is not allowed; allowed: a whole multiple of sim.dt = "
+                          f"{dt:g} s")
+
+
+def _check_sim(sim: SimConfig) -> None:
+    """Durations whole multiples of dt; the initial state and the set-point inside the divergence limits
+    (a run would otherwise end ``diverged`` at its first step)."""
+    whole_multiple(sim.duration, sim.dt, "sim.duration")
+    whole_multiple(sim.log_dt, sim.dt, "sim.log_dt")
+    for name in ("eta0", "eta_d"):
+        for i in (0, 1):
+            v = getattr(sim, name)[i]
+            if abs(v) > sim.max_position:
+                raise ConfigError(f"sim.{name}[{i}]: {show(v)} is not allowed; allowed: |{name}[{i}]| <= "
+                                  f"sim.max_position = {sim.max_position:g} m")
+    for i, (v, unit, scale) in enumerate(zip(sim.nu0, ("m/s", "m/s", "deg/s"), (1.0, 1.0, math.pi / 180),
+                                             strict=True)):
+        if abs(v) * scale > sim.max_velocity:
+            limit = sim.max_velocity / scale
+            raise ConfigError(f"sim.nu0[{i}]: {show(v)} is not allowed; allowed: |nu0[{i}]| <= "
+                              f"sim.max_velocity = {limit:g} {unit}")
+
+
+def check_grid(grid: GridConfig, cfg: Config) -> None:
+    """A grid's mode, its keys (fields of the config outside ``grid``), non-empty lists, and its size."""
+    if grid.mode not in GRID_MODES:
+        raise ConfigError(f"grid.mode: {show(grid.mode)} is not allowed; allowed: {', '.join(GRID_MODES)}")
+    if not grid.params:
+        raise ConfigError("grid.params: no parameters; allowed: a mapping of config keys to lists of values")
+    for key, values in grid.params.items():
+        if not _has_field(cfg, key):
+            raise ConfigError(f"grid.params.{key}: unknown key; allowed: a config field such as "
+                              "controller.K2_scale")
+        if not values:
+            raise ConfigError(f"grid.params.{key}: empty list; allowed: a list of one or more values")
+    sizes = [len(v) for v in grid.params.values()]
+    if grid.mode == "zip" and len(set(sizes)) > 1:
+        raise ConfigError(f"grid.params: with mode zip every list must have the same length (got {sizes})")
+    total = sizes[0] if grid.mode == "zip" else math.prod(sizes)
+    if total > MAX_GRID_POINTS:
+        raise ConfigError(f"grid.params: {total} points is not allowed; allowed: at most {MAX_GRID_POINTS} "
+                          "points in one grid")
+
+
+def _has_field(cfg: Config, key: str) -> bool:
+    """Whether the dotted ``key`` names a field of the typed config outside ``grid``."""
+    node: Any = cfg
+    parts = key.split(".")
+    if parts[0] == "grid":
+        return False
+    for part in parts:
+        if not (dataclasses.is_dataclass(node) and part in {f.name for f in dataclasses.fields(node)}):
+            return False
+        node = getattr(node, part)
+    return True
