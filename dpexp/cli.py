@@ -76,28 +76,44 @@ def _ship(args: list[str]) -> int:
     imp = sub.add_parser("import-mss", help="write a ship config for an MSS vessel .mat file")
     imp.add_argument("path", type=Path)
     imp.add_argument("--name", required=True, help="the ship option's name: letters, digits, _ and -")
-    imp.add_argument("--force", action="store_true", help="replace an existing NAME.yaml")
+    imp.add_argument("--force", action="store_true", help="replace an existing NAME.yaml (never a built-in)")
     imp.add_argument("--out", type=Path, default=Path("conf") / "ship",
                      help="directory for NAME.yaml (default: ./conf/ship)")
     ns = parser.parse_args(args)
-    if not ns.path.is_file():
-        raise BadInputError(f"PATH: no such file: {ns.path}")
-    if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_-]*", ns.name):
-        raise BadInputError(f"--name: '{ns.name}' is not allowed; use letters, digits, _ and - "
-                            "(a letter first)")
-    target = ns.out / f"{ns.name}.yaml"
-    if target.exists() and not ns.force:
-        raise BadInputError(f"--name: {target} exists (a built-in or earlier ship); choose another name "
-                            "or --force")
     from dpexp.hydro import load_mss
-    from dpexp.ship_import import write_ship_config
+    from dpexp.mss_file import HydroFileError
+    from dpexp.ship_import import builtin_ships, out_problem, path_problem, write_ship_config
 
+    problem = path_problem(ns.path)
+    if problem:
+        raise BadInputError(f"PATH: {problem}")
+    if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_-]{0,63}", ns.name):
+        raise BadInputError(f"--name: '{ns.name}' is not allowed; use letters, digits, _ and - "
+                            "(a letter first, at most 64)")
+    builtin = builtin_ships()
+    if ns.name in builtin:
+        raise BadInputError(f"--name: '{ns.name}' is a built-in ship ({builtin[ns.name]}), never replaced "
+                            "(not even with --force); choose another name")
+    problem = out_problem(ns.out)
+    if problem:
+        raise BadInputError(f"--out: {problem}")
+    target = ns.out / f"{ns.name}.yaml"
+    if target.exists() and (not ns.force or target.is_dir()):
+        raise BadInputError(f"--name: {target} exists{' (a directory)' if target.is_dir() else ''}; "
+                            "choose another name" + ("" if target.is_dir() else " or --force"))
     try:
         db = load_mss(ns.path)
-    except Exception as err:  # noqa: BLE001 - any reader error means: not an MSS vessel file
+    except HydroFileError as err:
+        raise BadInputError(f"PATH: {err}") from None
+    except Exception as err:  # noqa: BLE001 - any other reader error means: not an MSS vessel file
         raise BadInputError(f"PATH: {ns.path} is not an MSS vessel file ({type(err).__name__}: {err})"
                             ) from None
-    out = write_ship_config(db, ns.name, target, str(ns.path.resolve()))
+    try:
+        out = write_ship_config(db, ns.name, target, str(ns.path.resolve()), check=True)
+    except HydroFileError as err:
+        raise BadInputError(f"PATH: {err}") from None
+    except OSError as err:
+        raise BadInputError(f"--out: cannot write {target} ({err.strerror or err})") from None
     conf = out.resolve().parent.parent
     extra = "" if conf == CONF_DIR else f" hydra.searchpath=[file://{conf}]"
     print(f"wrote {out}; use it with: dpexp run ship={ns.name}{extra}")
@@ -113,6 +129,9 @@ def _sweep(args: list[str]) -> int:
         path = collect(args[1])
     except FileNotFoundError as err:
         raise BadInputError(str(err)) from None
+    except OSError as err:  # an unwritable DIR: nothing was replaced (atomic write)
+        where = err.filename or Path(args[1]) / "metrics.csv"
+        raise BadInputError(f"DIR: cannot write {where} ({err.strerror or err})") from None
     print(f"wrote {path}")
     return 0
 

@@ -5,18 +5,18 @@ and the baseline tau_com of Du et al. (eqs. 36-37), each on Example 1 (supply sh
 Example 2 (semisubmersible, sea state 3), with the paper's parameters (the configs' defaults, Sec. 4.1).
 
 Reuse rule: ``<out>/<case>/run.h5`` (seed 0) or ``<out>/<case>/seed_<k>/run.h5`` (seed k > 0) is reused
-when its root attribute ``config`` (the resolved YAML) equals the config that would be run now;
-otherwise the case is simulated again and the file replaced (atomically, by :func:`dpexp.store.write_run`).
+when it can be read, its root attribute ``config`` (the resolved YAML) equals the config that would be
+run now and the input files it recorded have the same content; otherwise (missing, unreadable, stale)
+the case is simulated again and the file replaced (atomically, by :func:`dpexp.store.write_run`).
 """
 
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-
-import h5py
 
 DEFAULT_DURATION = 1000.0
 """Horizon of the report runs (s).
@@ -71,10 +71,11 @@ def run_dir(out: Path, case: Case, seed: int) -> Path:
 
 def stored_config(path: Path) -> str | None:
     """The resolved YAML stored in a run file, or None if the file is missing or unreadable."""
+    from dpexp.store import RunFileError, read_header
+
     try:
-        with h5py.File(path, "r") as f:
-            return str(f.attrs["config"])
-    except (OSError, KeyError):
+        return read_header(path).config
+    except RunFileError:
         return None
 
 
@@ -90,7 +91,19 @@ class Job:
 
     @property
     def reusable(self) -> bool:
-        return stored_config(self.path) == self.resolved
+        """The run file exists, can be read, was made from this config and from input files with the
+        content they have now (dpexp.sweep.inputs_unchanged); an unreadable one is said in one line."""
+        from dpexp.store import RunFileError, read_header
+        from dpexp.sweep import inputs_unchanged
+
+        if not self.path.is_file():
+            return False
+        try:
+            head = read_header(self.path)
+        except RunFileError as err:
+            print(f"dpexp report: {err}; running it again", file=sys.stderr)
+            return False
+        return head.config == self.resolved and inputs_unchanged(head.inputs, self.resolved)
 
 
 def plan(out: Path, duration: float, seeds: int) -> list[Job]:

@@ -53,13 +53,20 @@ def parse_report_args(args: list[str]) -> dict:
     return opts
 
 
-def _load(jobs: list[cs.Job]) -> dict[str, list]:
-    """Every job's run file, per case key (seed order)."""
-    from dpexp.store import load_run
+def _load(jobs: list[cs.Job], run=cs.execute) -> dict[str, list]:
+    """Every job's run file, per case key (seed order). A file that cannot be read (truncated, damaged)
+    is said in one line on stderr and run again (``run``) before it is read once more."""
+    from dpexp.store import RunFileError, load_run
 
     runs: dict[str, list] = {c.key: [] for c in cs.CASES}
     for job in jobs:
-        runs[job.case.key].append(load_run(job.path))
+        try:
+            result = load_run(job.path)
+        except RunFileError as err:
+            print(f"dpexp report: {err}; running {job.case.key} (seed {job.seed}) again", file=sys.stderr)
+            run(job)
+            result = load_run(job.path)
+        runs[job.case.key].append(result)
     return runs
 
 
@@ -232,7 +239,10 @@ def run_report(out: Path = DEFAULT_OUT, duration: float = cs.DEFAULT_DURATION, s
     from dpexp.report import figures
 
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise BadInputError(f"report.out: cannot create {out} ({err.strerror or err})") from None
     jobs, ran = cs.ensure_runs(out, duration, seeds, progress)
     runs = _load(jobs)
     metrics = {k: [r.metrics for r in rs] for k, rs in runs.items()}
@@ -268,6 +278,9 @@ def _sweep(args: list[str]) -> int:
         files = sweep_plots.plot_sweep(directory, metric, out)
     except sweep_plots.SweepInputError as err:
         raise BadInputError(str(err)) from None
+    except OSError as err:  # an unusable --out (or DIR/plots)
+        where = err.filename or (out if out is not None else directory / "plots")
+        raise BadInputError(f"--out: cannot write {where} ({err.strerror or err})") from None
     print("\n".join(str(f) for f in files))
     return 0
 
@@ -286,6 +299,10 @@ def main(args: list[str] | None = None) -> int:
     except BadInputError as err:
         print(f"dpexp report: error: {err}", file=sys.stderr)
         return 2
+    except OSError as err:  # a fault while writing (disk full, permissions changed underneath)
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"dpexp report: error: {where}{err.strerror or err}", file=sys.stderr)
+        return 1
     print(f"dpexp report: wrote {len(files)} files to {opts['out']}; see {opts['out'] / 'report.md'}")
     return 0
 

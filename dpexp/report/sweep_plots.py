@@ -66,7 +66,9 @@ def display(metric: str, values: np.ndarray, units: dict[str, str]) -> tuple[np.
 
 
 def read_table(directory: Path):
-    """The sweep's metrics.csv as a DataFrame (strings kept as strings)."""
+    """The sweep's metrics.csv as a DataFrame (strings kept as strings); SweepInputError (one line) if
+    it is missing, cannot be parsed or is not a dpexp sweep table. Rows of unreadable runs are kept
+    (their status is not ``ok``, so the plots leave them out and count them)."""
     import pandas as pd
 
     path = Path(directory) / "metrics.csv"
@@ -74,7 +76,19 @@ def read_table(directory: Path):
         raise SweepInputError(f"sweep: '{directory}' is not a directory")
     if not path.is_file():
         raise SweepInputError(f"sweep: no metrics.csv in '{directory}'")
-    table = pd.read_csv(path, dtype=str, keep_default_na=False)
+    try:
+        table = pd.read_csv(path, dtype=str, keep_default_na=False, encoding="utf-8")
+    except pd.errors.EmptyDataError:
+        raise SweepInputError(f"{path}: cannot be read (empty file); rebuild it with: dpexp sweep collect "
+                              f"{directory}") from None
+    except (ValueError, OSError, pd.errors.ParserError) as err:  # UnicodeDecodeError is a ValueError
+        reason = (str(err).strip().splitlines() or [""])[0][:160]
+        raise SweepInputError(f"{path}: cannot be read ({type(err).__name__}: {reason}); rebuild it with: "
+                              f"dpexp sweep collect {directory}") from None
+    missing = [c for c in RESERVED if c not in table.columns]
+    if missing:
+        raise SweepInputError(f"{path}: cannot be read (no column {', '.join(missing)}: not a dpexp sweep "
+                              f"table); rebuild it with: dpexp sweep collect {directory}")
     if table.empty:
         raise SweepInputError(f"sweep: {path} has no rows")
     return table
@@ -94,8 +108,16 @@ def axes_of(table, units: dict[str, str]) -> tuple[list[str], list[str], list[st
     return gains, text, seeds
 
 
+def _float(value: str) -> float:
+    """A csv cell as a number; NaN for an empty, null or unparsable cell."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
+
+
 def _values(frame, metric: str) -> np.ndarray:
-    return np.array([float(v) if v not in ("", "nan", "None", "null") else math.nan for v in frame[metric]])
+    return np.array([_float(v) for v in frame[metric]])
 
 
 def _stats(frame, gains: list[str], metric: str) -> dict[tuple, tuple[float, float, int]]:
