@@ -35,6 +35,12 @@ def _composition_error(err: Exception) -> str:
         start = next(i for i, ln in enumerate(lines) if ln.startswith("Available")) + 1
         opts = list(itertools.takewhile(lambda ln: not ln.startswith("Config search path"), lines[start:]))
         return f"{name}: '{choice}' is not a known option; allowed: {', '.join(opts)}"
+    if isinstance(getattr(err, "override", None), str):  # hydra.errors.OverrideParseException
+        key, _, value = err.override.partition("=")
+        detail = [ln for ln in lines if not ln.startswith(("Error parsing", "See https"))] or lines
+        if "empty choice" in text:
+            return f"{key.lstrip('+~')}: '{value}' is an empty sweep; allowed: one or more values"
+        return f"{key.lstrip('+~')}: '{value}' cannot be parsed ({detail[0]}; see Hydra's override grammar)"
     if text.startswith("Could not override") and text.count("'") >= 2:
         from dpexp.validation import allowed_keys
 
@@ -121,11 +127,14 @@ def _is_group(override: str) -> bool:
     return "." not in key or "/" in key or key.startswith("hydra.")
 
 
-def _override_error(o, err: Exception, law: object) -> str:
+def _override_error(o, err: Exception, law: object, cfg_has) -> str:
     """One line for an override that Hydra cannot apply to the composed config."""
     from dpexp.validation import allowed_keys
 
     key, text = o.key_or_group, str(err)
+    if text.startswith("Could not override") and isinstance(o.value(), dict) and cfg_has(key):
+        return (f"{key}: a mapping is merged into the existing one, and a key of it is not there; to add "
+                f"keys use +{o.input_line}")
     if text.startswith("Could not override"):
         return f"{key}: unknown key; allowed: {', '.join(allowed_keys(key, law)) or 'see dpexp/conf'}"
     if text.startswith("Could not append"):
@@ -206,7 +215,8 @@ def _job_config(job: list[str], cache: dict, parser) -> tuple[dict, object]:
         try:
             ConfigLoaderImpl._apply_overrides_to_config([o], cfg)
         except ConfigCompositionException as err:
-            raise PrecheckError(_override_error(o, err, law)) from None
+            has = lambda k: OmegaConf.select(cfg, k) is not None  # noqa: E731
+            raise PrecheckError(_override_error(o, err, law, has)) from None
     try:
         return OmegaConf.to_container(cfg, resolve=True), full
     except OmegaConfBaseException as err:
