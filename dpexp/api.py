@@ -8,12 +8,12 @@ from pathlib import Path
 from omegaconf import DictConfig
 
 from dpexp.schema import Config
-from dpexp.store import RunResult, config_text, load_run
-from dpexp.validation import validate
+from dpexp.store import RunFileError, RunResult, config_text, load_run
+from dpexp.validation import ConfigError, validate
 
 CONF_DIR = Path(__file__).resolve().parent / "conf"
 
-__all__ = ["compose", "simulate", "load_run"]
+__all__ = ["compose", "simulate", "load_run", "ConfigError", "RunFileError"]
 
 
 def compose(overrides: Sequence[str] = (), return_hydra_config: bool = False) -> DictConfig:
@@ -33,7 +33,14 @@ def compose(overrides: Sequence[str] = (), return_hydra_config: bool = False) ->
 
 
 def simulate(config: DictConfig | Config, progress: bool = False) -> RunResult:
-    """Validate (if needed) and simulate a config in memory; nothing is written."""
+    """Validate (if needed) and simulate a config in memory; nothing is written.
+
+    Raises
+    ------
+    ConfigError
+        (a ValueError) one line naming the bad field: a value out of range, or a ``ship.hydro_file``
+        (or its *ABC.mat fit) that is missing, damaged, truncated or has non-finite tables.
+    """
     from dpexp.runner import simulate_config
 
     if isinstance(config, Config):

@@ -115,7 +115,11 @@ def load_mss(path: PathLike, abc_path: PathLike | None = None, correct: bool = T
     if abc_path is None and abc_sibling(path).exists():
         abc_path = abc_sibling(path)
     if abc_path is not None:
-        db = dataclasses.replace(db, fluid_memory=read_abc(Path(abc_path)))
+        try:
+            db = dataclasses.replace(db, fluid_memory=read_abc(Path(abc_path)))
+        except HydroFileError as err:
+            raise HydroFileError(f"{err} (the fluid-memory fit read with {path.name}; repair or remove it)"
+                                 ) from None
     try:
         return correct_tables(db) if correct else db
     except ValueError as err:

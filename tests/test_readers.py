@@ -346,3 +346,28 @@ def test_simulate_on_a_damaged_hydro_file_raises_config_error(tmp_path, mss_dir)
         text = str(info.value)
         assert text.startswith("ship.hydro_file: ") and "\n" not in text, (name, text)
         assert str(path.parent) in text, (name, text)
+
+
+def _flat_freqs(v) -> None:
+    v["freqs"][0, 3] = v["freqs"][0, 2]
+
+
+def _short_grid(v) -> None:
+    v["motionRAO"][0, 0]["amp"][0, 0] = v["motionRAO"][0, 0]["amp"][0, 0][:10]
+
+
+def _text_table(v) -> None:
+    v["MRB"] = np.array(["heavy"])
+
+
+@pytest.mark.parametrize(("edit", "needle"), [(_flat_freqs, "vessel.freqs must be strictly increasing"),
+                                              (_short_grid, "vessel.motionRAO.amp{1} has shape 10x36"),
+                                              (_text_table, "vessel.MRB is missing or not numeric")])
+def test_load_mss_names_the_bad_field(edit, needle, tmp_path, mss_dir) -> None:
+    from dpexp.hydro import load_mss
+    from dpexp.mss_file import HydroFileError
+
+    path = _edit_mat(mss_dir / "supply.mat", tmp_path / "bad.mat", edit)
+    with pytest.raises(HydroFileError, match=r"^" + str(path).replace(".", r"\.")) as info:
+        load_mss(path)
+    assert needle in str(info.value) and "\n" not in str(info.value)
