@@ -1,12 +1,13 @@
 """Every config composes and validates; every kind of bad input is one line, exit 2, nothing written."""
 
+import math
 from pathlib import Path
 
 import pytest
 
 from dpexp import compose
 from dpexp.cli import main
-from dpexp.validation import validate
+from dpexp.validation import ConfigError, validate
 
 CONF = Path(__file__).resolve().parents[1] / "dpexp" / "conf"
 GROUPS = ["ship", "sea", "sensors", "controller", "sim", "grid"]
@@ -91,13 +92,175 @@ def test_a_file_that_is_not_an_mss_vessel_file_is_bad_input(tmp_path, capsys):
     assert not (tmp_path / "s").exists()
 
 
-@pytest.mark.parametrize("name,why", [("supply", "exists"), ("../evil", "not allowed"),
+@pytest.mark.parametrize("name,why", [("mine", "exists"), ("supply", "built-in"), ("../evil", "not allowed"),
                                       ("a b", "not allowed")])
 def test_import_mss_refuses_bad_names_and_overwrites(name, why, mss_dir, tmp_path, capsys):
     out = tmp_path / "ship"
     out.mkdir()
-    (out / "supply.yaml").write_text("name: supply\n")
+    (out / "mine.yaml").write_text("name: mine\n")
     code = main(["ship", "import-mss", str(mss_dir / "supply.mat"), "--name", name, "--out", str(out)])
     assert code == 2 and why in capsys.readouterr().err
-    assert (out / "supply.yaml").read_text() == "name: supply\n"
-    assert sorted(p.name for p in tmp_path.rglob("*")) == ["ship", "supply.yaml"]
+    assert (out / "mine.yaml").read_text() == "name: mine\n"
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["mine.yaml", "ship"]
+
+
+# ---------------------------------------------------------------- documented ranges (dpexp.schema.RANGES)
+
+def _numeric_fields(schema: type, prefix: str):
+    """Dotted names of every numeric field (int, float, their lists, the M and D matrices) of a schema."""
+    import dataclasses
+    import typing
+
+    for name, hint in typing.get_type_hints(schema).items():
+        key = f"{prefix}.{name}"
+        args = typing.get_args(hint)
+        if dataclasses.is_dataclass(hint):
+            yield from _numeric_fields(hint, key)
+        elif hint in (int, float) or (args and args[0] in (int, float)) or key in ("ship.M", "ship.D"):
+            yield key
+
+
+def test_every_numeric_field_has_a_documented_range():
+    from dpexp.schema import CONTROLLERS, GROUPS, RANGES
+
+    keys = {k for g, s in GROUPS.items() for k in _numeric_fields(s, g)}
+    keys |= {k for s in CONTROLLERS.values() for k in _numeric_fields(s, "controller")}
+    assert len(keys) > 50
+    assert sorted(k for k in keys if k not in RANGES) == []
+    for key, rng in RANGES.items():
+        assert math.isfinite(rng.low) and math.isfinite(rng.high) and rng.low < rng.high, key
+
+
+def test_a_range_message_names_the_field_value_and_bounds():
+    with pytest.raises(ConfigError) as err:
+        validate(compose(["sea.waves.hs=1e308"]))
+    assert str(err.value) == "sea.waves.hs: 1e+308 is not allowed; allowed: 0 <= hs <= 30 m"
+
+
+HOSTILE = [
+    "sea.current.direction=nan", "sea.wind.direction=inf", "sea.waves.direction=-1e308",
+    "controller.theta0=inf", "ship.wind.AF=0", "ship.wind.AL=-1", "sea.waves.spreading_s=1000",
+    "sea.waves.hs=1e308",
+    "sim.duration=1e308", "sim.seed=18446744073709551616", "sim.seed=-1", "sea.waves.n_freq=1000000000",
+    "sea.waves.n_dir=0", "controller.nodes=100000000", "sea.waves.heading_step=1e-9", "controller.sigma=nan",
+    "controller.Gamma=[1e2,inf,1e4]", "controller.width=1e308", "sensors.notch_num=[1,0.17,nan]",
+    "sensors.noise_std=[0.05,0.05,1e300]", "sensors.lowpass_T=inf", "sim.eta0=[2e4,0,0]",
+    "sim.eta0=[0,0,1e9]",
+    "sim.nu0=[60,0,0]", "sim.eta_d=[0,-1e5,0]", "sim.settle_band=[3,3,0]", "sim.max_position=inf",
+    "sim.max_velocity=0", "ship.M=[[1e300,0,0],[0,1e6,0],[0,0,1e9]]", "ship.D=[[-1,0,0],[0,1,0],[0,0,1]]",
+    "ship.D=[[1,0,0],[0,1,0],[0,0,nan]]", "ship.Lpp=0", "ship.B=1e9", "ship.T=-6", "ship.mass=inf",
+    "ship.crossflow_cd=100", "controller.K1_scale=1e9", "controller.K2_scale=0", "controller.Gamma_scale=nan",
+    "controller.dead_zone=[0.025,-1,0.0005]", "controller.rho=0", "controller.gamma1=inf",
+    "controller.gamma2=-1", "controller.delta_hat0=nan", "sea.bias.b0=[1e300,0,0]", "sea.bias.std=[1,1,inf]",
+    "sea.waves.gamma=0.5", "sea.waves.omega_p=1e6", "sea.current.speed=1e3", "sea.wind.speed=inf",
+    "sim.dt=1e-300", "sim.log_dt=1e300", "controller.center_low=[0,0,0,0,0,nan]",
+    "controller.center_high=[1,1,1,1,1]", "ship.wind.sL=nan", "sim.seed=true", "sim.dt='0.05'",
+]
+
+
+@pytest.mark.parametrize("override", HOSTILE)
+def test_hostile_value_is_one_line_naming_the_field(override, tmp_path, capsys):
+    key = override.split("=")[0]
+    with pytest.raises(ConfigError) as err:
+        validate(compose([override]))
+    assert str(err.value).startswith(key) and "\n" not in str(err.value), str(err.value)
+
+
+@pytest.mark.parametrize("override", ["sim.duration=1e308", "sea.waves.direction=nan", "sim.seed=2**64"])
+def test_hostile_value_through_the_cli_writes_nothing(override, tmp_path, capsys):
+    assert main(["run", f"paths.runs={tmp_path}", override.replace("2**64", "18446744073709551616")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"dpexp: error: {override.split('=')[0]}:") and len(err.splitlines()) == 1
+    assert not list(tmp_path.rglob("*"))
+
+
+@pytest.mark.parametrize("data", [
+    None, [], 5, {"sim": None}, {"ship": [1, 2]}, {**{}, "controller": {"name": ["proposed"]}},
+])
+def test_validate_refuses_garbage_with_config_error_only(data):
+    with pytest.raises(ConfigError):
+        validate(data)
+
+
+@pytest.mark.parametrize("path,value", [
+    (("ship", "M"), [[2**2000, 0, 0], [0, 1, 0], [0, 0, 1]]),
+    (("ship", "M"), [["1e6", 0, 0], [0, 1, 0], [0, 0, 1]]),
+    (("ship", "M"), [[1, 0], [0, 1]]), (("ship", "D"), {"a": 1}), (("sim", "duration"), 2**2000),
+    (("sim", "eta0"), [1, 2, [3]]), (("controller", "name"), {"x": 1}), (("ship", "name"), "a\udcffb"),
+    (("ship", "hydro_file"), "~nosuchuser/x.mat"), (("ship", "hydro_file"), "a" * 5000 + ".mat"),
+    (("paths", "runs"), "  "), (("sea", "wind", "convention"), "a\nb"),
+])
+def test_validate_never_raises_anything_but_config_error(path, value):
+    from omegaconf import OmegaConf
+
+    cfg = OmegaConf.to_container(compose([]), resolve=True)
+    node = cfg
+    for part in path[:-1]:
+        node = node[part]
+    node[path[-1]] = value
+    with pytest.raises(ConfigError) as err:
+        validate(cfg)
+    assert len(str(err.value).splitlines()) == 1 and str(err.value).startswith(path[0])
+
+
+# ---------------------------------------------------------------- the pre-check sees what Hydra runs
+
+def test_a_command_line_sweep_wins_over_the_sweep_file():
+    from dpexp.precheck import PrecheckError, _expand, check_overrides
+
+    jobs = _expand(["+sweep=k2_scale", "controller.K2_scale=0.5,1", "sim.duration=1"])
+    assert [j[0] for j in jobs] == ["controller.K2_scale=0.5", "controller.K2_scale=1"]
+    assert check_overrides(["+sweep=k2_scale", "controller.K2_scale=3", "sim.duration=1"], True) == 1
+    with pytest.raises(PrecheckError, match=r"^controller.K2_scale: -1"):
+        check_overrides(["+sweep=k2_scale", "controller.K2_scale=-1,2"], True)
+
+
+@pytest.mark.parametrize("overrides,multirun,field", [
+    (["sim.log_dt=${sim.nope}"], False, "sim.log_dt"),
+    (["controller.K2_scale=${controller.K1_scale}", "controller.K1_scale=-2"], False, "controller.K1_scale"),
+    (["sim.log_dt=${sim.duration}", "sim.duration=1e308"], False, "sim.duration"),
+    (["sim.seed=0,1"], False, "sim.seed"), (["+sweep=seeds"], False, "hydra.sweeper.params"),
+    (["sim.seed=range(1,1)"], True, "sim.seed"), (["sim.seed=choice()"], True, "sim.seed"),
+    (["sim.seed="], True, "sim.seed"), (["sim.seed=range(0,100000000)"], True, "sim.seed"),
+    (["sim.seed=interval(0,1)"], True, "sim.seed"), (["hydra.sweep.dir=a,b"], True, "hydra.sweep.dir"),
+    (["paths.runs="], False, "paths.runs"), (["grid=k2_scale", "grid.params={controller.K2_scale:[]}"], False,
+                                             "grid.params.controller.K2_scale"),
+    (["grid=k2_scale", "~grid.params"], False, "grid.params"),
+    (["grid=k2_scale", "grid.params={controller.K2_scale:[1,-1]}"], False, "grid.params.controller.K2_scale"),
+    (["grid=k2_scale", "+grid.params={sim.bogus:[1]}"], False, "grid.params.sim.bogus"),
+    (["+sim.seed=3"], False, "sim.seed"), (["sim.seed=[1,2"], False, "sim.seed"),
+])
+def test_precheck_refuses_with_one_line(overrides, multirun, field):
+    from dpexp.precheck import PrecheckError, check_overrides
+
+    with pytest.raises(PrecheckError) as err:
+        check_overrides(overrides, multirun)
+    assert str(err.value).startswith(f"{field}:") and "\n" not in str(err.value), str(err.value)
+
+
+@pytest.mark.parametrize("overrides", [
+    ["sim.log_dt=${sim.dt}"], ["controller.K2_scale=${controller.K1_scale}"], ["sea.waves={hs: 0.3}"],
+    ["paths.runs=${hydra:runtime.cwd}/runs"], ["grid=k2_scale", "grid.params={controller.K2_scale:[1,2]}"],
+])
+def test_precheck_accepts_what_hydra_accepts(overrides):
+    from dpexp.precheck import check_overrides
+
+    assert check_overrides(overrides, False) == 1
+
+
+@pytest.mark.parametrize("arg,field", [
+    ("report.seeds=0", "report.seeds"), ("report.seeds=100000", "report.seeds"),
+    ("report.seeds=2.5", "report.seeds"), ("report.duration=inf", "report.duration"),
+    ("report.duration=nan", "report.duration"), ("report.duration=1e300", "report.duration"),
+    ("report.duration=-5", "report.duration"), ("report.duration=10.01", "report.duration"),
+    ("report.out=", "report.out"), ("report.out=FILE", "report.out"), ("report.out=FILE/sub", "report.out"),
+])
+def test_bad_report_arguments_are_one_line_and_write_nothing(arg, field, tmp_path, capsys):
+    from dpexp.report.main import main as report_main
+
+    (tmp_path / "f").write_text("x")
+    arg = arg.replace("FILE", str(tmp_path / "f"))
+    assert report_main([arg, f"report.out={tmp_path / 'out'}"][:: -1 if field == "report.out" else 1]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"dpexp report: error: {field}:") and len(err.splitlines()) == 1, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]
