@@ -288,6 +288,8 @@ def _reading(path: str | Path) -> Iterator[h5py.File]:
     """The run file open for reading; every error on the way in or while reading becomes one
     RunFileError naming ``path`` (a missing, truncated, non-HDF5 or wrong-schema file)."""
     try:
+        if not Path(path).is_file():  # a directory, a FIFO (h5py would block on it), a device
+            raise RunFileError(f"{path}: {'not a regular file' if Path(path).exists() else 'no such file'}")
         with h5py.File(path, "r") as f:
             _check_version(f, path)
             yield f

@@ -32,6 +32,15 @@ UNREADABLE = "unreadable"  # the status of a row whose run.h5 or metrics.json ca
 MAX_JSON = 16 << 20  # bytes: a metrics.json is a few kB
 
 
+def _small_text(path: Path, limit: int = MAX_JSON) -> str:
+    """The text of a small regular file; ValueError for anything else (a FIFO never blocks the reader)."""
+    if not path.is_file():
+        raise ValueError("not a regular file")
+    if path.stat().st_size > limit:
+        raise ValueError(f"{path.stat().st_size} bytes, too large for a run's record")
+    return path.read_text(encoding="utf-8")
+
+
 def override_columns(overrides: list[str]) -> dict[str, str]:
     """``key=value`` overrides as columns (group choices such as ``+sweep=NAME`` included)."""
     cols = {}
@@ -76,17 +85,15 @@ def update_table(sweep_dir: Path, *rows: dict[str, Any]) -> Path:
 def _hydra_overrides(run_dir: Path) -> list[str]:
     """The overrides Hydra recorded for a run (``.hydra/overrides.yaml``), or [] if unreadable."""
     try:
-        data = yaml.safe_load((run_dir / ".hydra" / "overrides.yaml").read_text())
-    except (OSError, ValueError, yaml.YAMLError):
+        data = yaml.safe_load(_small_text(run_dir / ".hydra" / "overrides.yaml"))
+    except (OSError, ValueError, RecursionError, yaml.YAMLError):
         return []
     return [str(o) for o in data] if isinstance(data, list) else []
 
 
 def _read_metrics_json(path: Path) -> tuple[str, list, dict]:
     """(status, overrides, metrics) of a metrics.json; ValueError if it is not one."""
-    if path.stat().st_size > MAX_JSON:
-        raise ValueError(f"{path.stat().st_size} bytes, too large for a metrics.json")
-    data = json.loads(path.read_text())
+    data = json.loads(_small_text(path))
     if not (isinstance(data, dict) and isinstance(data.get("status"), str)
             and isinstance(data.get("metrics"), dict) and isinstance(data.get("overrides", []), list)):
         raise ValueError("not a dpexp metrics.json (needs status, metrics, overrides)")
@@ -96,25 +103,29 @@ def _read_metrics_json(path: Path) -> tuple[str, list, dict]:
 def _run_row(run_dir: Path, sweep_dir: Path, job: int) -> dict[str, Any] | None:
     """The row of one run directory, read from its run files (None if it holds no finished run).
 
-    A run.h5 or metrics.json that cannot be read gives a row with status ``unreadable`` (its overrides
-    from Hydra's record, no metrics) and one line on stderr naming the file.
+    A run.h5 or metrics.json that cannot be read (damaged, truncated, not a regular file) gives a row
+    with status ``unreadable`` (its overrides from Hydra's record, no metrics) and one line on stderr
+    naming the file. Keys that would replace the row's own columns (job, point, run_dir, status) are
+    left out.
     """
     from dpexp.store import RunFileError, error_line, read_summary
 
     rel = str(run_dir.relative_to(sweep_dir))
     h5, js = run_dir / "run.h5", run_dir / "metrics.json"
     try:
-        if h5.is_file():
+        if h5.exists() or h5.is_symlink():
             status, _, metrics, overrides = read_summary(h5)
-        elif js.is_file():
+        elif js.exists() or js.is_symlink():
             status, overrides, metrics = _read_metrics_json(js)
         else:
             return None
-    except (RunFileError, OSError, ValueError) as err:
+    except (RunFileError, OSError, ValueError, RecursionError) as err:
         line = str(err) if isinstance(err, RunFileError) else f"{js}: cannot be read ({error_line(err)})"
         print(f"dpexp: {line}; its row has status unreadable", file=sys.stderr)
-        return make_row(job, rel, UNREADABLE, _hydra_overrides(run_dir), {})
-    return make_row(job, rel, status, overrides, metrics)
+        status, overrides, metrics = UNREADABLE, _hydra_overrides(run_dir), {}
+    own = {"job", "point", "run_dir", "status"}
+    overrides = [str(o) for o in overrides if str(o).partition("=")[0].lstrip("+~") not in own]
+    return make_row(job, rel, status, overrides, {str(k): v for k, v in metrics.items() if k not in own})
 
 
 def _numbered(directory: Path) -> list[Path]:

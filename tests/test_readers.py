@@ -97,6 +97,22 @@ def test_collect_gives_unreadable_rows_and_one_line_per_bad_file(tmp_path, good_
         assert str(root / str(job) / name) in line and "unreadable" in line
 
 
+def test_collect_never_blocks_on_a_fifo_and_names_odd_files(tmp_path, good_file, capsys) -> None:
+    root = tmp_path / "s"
+    for job in range(4):
+        (root / str(job)).mkdir(parents=True)
+    (root / "0" / "run.h5").write_bytes(good_file)
+    os.mkfifo(root / "1" / "run.h5")  # h5py or read_text would wait for a writer forever
+    os.mkfifo(root / "2" / "metrics.json")
+    (root / "3" / "metrics.json").write_text("[" * 100_000 + "]" * 100_000)  # deeper than json can go
+    assert main(["sweep", "collect", str(root)]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert list(pd.read_csv(root / "metrics.csv")["status"]) == ["ok", *["unreadable"] * 3]
+    assert len(err) == 3 and "not a regular file" in err[0] and "not a regular file" in err[1]
+    with pytest.raises(RunFileError, match="not a regular file"):
+        load_run(root / "1" / "run.h5")
+
+
 def _plot_table(root: Path) -> None:
     rows = [sweep.make_row(i, str(i), "ok", [f"controller.K2_scale={k}"], {"settling_time": 10.0 * k,
                                                                             "mean_abs_north": 1.0 / k})
