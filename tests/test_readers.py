@@ -113,6 +113,19 @@ def test_collect_never_blocks_on_a_fifo_and_names_odd_files(tmp_path, good_file,
         load_run(root / "1" / "run.h5")
 
 
+def test_collect_into_an_unwritable_directory_is_one_line(tmp_path, good_file, capsys, monkeypatch) -> None:
+    root = _sweep_dir(tmp_path, good_file)
+
+    def refuse(path, write):
+        raise OSError(30, "Read-only file system", str(path))
+
+    monkeypatch.setattr(sweep, "atomic_write", refuse)
+    assert main(["sweep", "collect", str(root)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == f"dpexp: error: DIR: cannot write {root / 'metrics.csv'} (Read-only file system)"
+    assert not (root / "metrics.csv").exists()
+
+
 def _plot_table(root: Path) -> None:
     rows = [sweep.make_row(i, str(i), "ok", [f"controller.K2_scale={k}"], {"settling_time": 10.0 * k,
                                                                             "mean_abs_north": 1.0 / k})

@@ -45,3 +45,14 @@ def test_other_schema_versions_are_refused(tmp_path):
         f.attrs["schema_version"] = 99
     with pytest.raises(ValueError, match="schema_version"):
         load_run(path)
+
+
+def test_a_file_larger_than_memory_is_refused_before_reading(tmp_path):
+    from dpexp.store import RunFileError
+
+    path = write_run(tmp_path / "run.h5", sample())
+    with h5py.File(path, "r+") as f:  # 240 GB of unwritten chunks: a tiny file that would fill memory
+        f.create_dataset("big", shape=(10**10, 3), dtype="f8", chunks=(4096, 3))
+    assert path.stat().st_size < 1 << 20
+    with pytest.raises(RunFileError, match="GiB, more than half"):
+        load_run(path)
