@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 import os
 import sys
-import traceback
 from pathlib import Path
 
 import hydra
@@ -29,56 +28,61 @@ def _summary(status: str, metrics: dict, where: Path, reused: bool) -> str:
 
 def run_point(cfg: DictConfig, run_dir: Path, overrides: list[str], progress: bool) -> tuple[str, dict, bool]:
     """Run (or reuse) one point into ``run_dir``; returns (status, metrics, reused). Never raises for a
-    failed simulation: the failure is written to metrics.json and error.txt."""
+    failed simulation or a failed write: the failure is recorded (dpexp.faults.record_failure) and
+    its one line printed. The run directory is locked meanwhile (dpexp.atomic.locked): a process that
+    finds it locked waits, then reuses the run the other one made from the same config."""
+    from dpexp.atomic import LOCK, locked
+    from dpexp.faults import mark_started, record_failure, shown
     from dpexp.runner import run_job
-    from dpexp.store import config_text, write_metrics
+    from dpexp.store import config_text
     from dpexp.sweep import clean_temporaries, reusable
 
-    clean_temporaries(run_dir)
+    mark_started()
     resolved = config_text(cfg)
-    old = reusable(run_dir, resolved)
-    if old is not None:
-        return old[0], old[1], True
-    try:
-        res = run_job(cfg, run_dir, overrides, progress, resolved)
-        return res.status, res.metrics, False
-    except ConfigError:
-        raise
-    except Exception as err:  # noqa: BLE001 - a failed run is recorded, never raised, in a sweep
-        run_dir.mkdir(parents=True, exist_ok=True)
-        (run_dir / "error.txt").write_text(traceback.format_exc())
-        write_metrics(run_dir / "metrics.json", {}, {}, "failed", overrides)
-        print(f"dpexp: failed: {type(err).__name__}: {err} (details in {run_dir / 'error.txt'})",
-              file=sys.stderr)
-        return "failed", {}, False
+    with locked(run_dir / LOCK, f"dpexp: waiting for another process writing {shown(run_dir)}"):
+        clean_temporaries(run_dir)
+        old = reusable(run_dir, resolved)
+        if old is not None:
+            return old[0], old[1], True
+        try:
+            res = run_job(cfg, run_dir, overrides, progress, resolved)
+            return res.status, res.metrics, False
+        except ConfigError:
+            raise
+        except Exception as err:  # noqa: BLE001 - a failed run is recorded, never raised, in a sweep
+            print(record_failure(run_dir, overrides, err), file=sys.stderr)
+            return "failed", {}, False
 
 
 GRID_BATCH = 32  # finished points per update of the grid's metrics.csv
 
 
-def _grid(cfg: DictConfig, job_dir: Path, overrides: list[str]) -> dict:
+def _grid(cfg: DictConfig, job_dir: Path, overrides: list[str]) -> list[dict]:
     """A batched grid inside one job: every point in its own directory, metrics.csv beside them.
 
     Points whose run.h5 exists from the same config are reused; the others stream through parallel
-    threads (dpexp.runner.run_many), metrics.csv updated every GRID_BATCH finished points.
+    threads (dpexp.batch.run_many, which locks each point's directory), metrics.csv updated every
+    GRID_BATCH finished points. A point that fails is a failed row; each distinct error is printed once.
     """
     from tqdm import tqdm
 
-    from dpexp.runner import run_many
+    from dpexp.batch import run_many
+    from dpexp.faults import mark_started
     from dpexp.store import config_text
-    from dpexp.sweep import clean_temporaries, grid_points, make_row, reusable, update_table
+    from dpexp.sweep import clean_temporaries, grid_points, make_row, reusable
     from dpexp.validation import validate
 
     points = grid_points(cfg)
     for _, point in points:
         validate(point)
-    counts: dict[str, int] = {}
+    mark_started()
+    rows: list[dict] = []
 
     def row(i: int, status: str, metrics: dict) -> dict:
-        counts[status] = counts.get(status, 0) + 1
-        return make_row(i, str(i), status, [*overrides, *points[i][0]], metrics)
+        rows.append(make_row(i, str(i), status, [*overrides, *points[i][0]], metrics))
+        return rows[-1]
 
-    todo, done, texts = [], [], {}
+    todo, texts, reused = [], {}, 0
     for i, (_, point) in enumerate(points):
         clean_temporaries(job_dir / str(i))
         texts[i] = config_text(point)
@@ -86,23 +90,47 @@ def _grid(cfg: DictConfig, job_dir: Path, overrides: list[str]) -> dict:
         if old is None:
             todo.append(i)
         else:
-            done.append(row(i, *old))
-    if done:
-        update_table(job_dir, *done)
+            row(i, *old)
+            reused += 1
+    table = _GridTable(job_dir, rows)
     with tqdm(total=len(todo), desc=f"dpexp grid {cfg.grid.name}", unit="run", delay=2.0) as bar:
         batch = ((points[i][1], job_dir / str(i), [*overrides, *points[i][0]], texts[i]) for i in todo)
-        rows = []
-        for j, result in run_many(batch):
-            rows.append(row(todo[j], result.status, result.metrics))
+        for done in run_many(batch, reuse=reusable):
+            row(todo[done.index], done.status, done.metrics)
+            reused += done.reused
+            table.report(done.error)
             bar.update(1)
-            if len(rows) == GRID_BATCH or j == len(todo) - 1:
-                update_table(job_dir, *rows)
-                rows = []
-    print(f"dpexp: grid {cfg.grid.name}: {len(points)} runs {counts} ({len(points) - len(todo)} reused); "
+            table.update(GRID_BATCH)
+    table.update(1)
+    counts = {s: sum(r["status"] == s for r in rows) for s in dict.fromkeys(r["status"] for r in rows)}
+    print(f"dpexp: grid {cfg.grid.name}: {len(points)} runs {counts} ({reused} reused); "
           f"table {job_dir / 'metrics.csv'}")
-    import pandas as pd
+    return sorted(rows, key=lambda r: r["job"])
 
-    return pd.read_csv(job_dir / "metrics.csv", dtype={"run_dir": str}).to_dict("records")
+
+class _GridTable:
+    """The rows of a grid not yet in its metrics.csv, and the errors printed so far (each once); a
+    table that cannot be written is said once and the grid goes on (its rows are in memory)."""
+
+    def __init__(self, job_dir: Path, rows: list[dict]):
+        self.job_dir, self.rows, self.written, self.said = job_dir, rows, 0, set()
+
+    def update(self, every: int) -> None:
+        from dpexp.sweep import update_table
+
+        if len(self.rows) - self.written >= every:
+            try:
+                update_table(self.job_dir, *self.rows[self.written:])
+            except OSError as err:
+                from dpexp.faults import fault_line
+
+                self.report(f"dpexp: error: {fault_line(err)}")
+            self.written = len(self.rows)
+
+    def report(self, line: str) -> None:
+        if line and line not in self.said:
+            self.said.add(line)
+            print(line, file=sys.stderr)
 
 
 def _sweep_progress(sweep_dir: Path) -> str:

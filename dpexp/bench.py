@@ -8,7 +8,7 @@ notch), the proposed law, dt = 0.05 s, log_dt = 0.5 s.
 * reference: the numpy per-step loop (dpexp.reference) on 100 s, scaled linearly to 1000 s, and the
   ratio to the compiled 1000 s run.
 * grid: 16, 64 and 256 gain points (controller.K2_scale from 0.5 to 2) of 1000 s through
-  the grid path of ``dpexp run grid=...`` (dpexp.runner.run_many: engine.integrate_iter in threads,
+  the grid path of ``dpexp run grid=...`` (dpexp.batch.run_many: engine.integrate_iter in threads,
   run.h5 and metrics.json written into a temporary directory; runs per second, files included).
 * hydra: ``dpexp run -m`` of 8 short jobs against 1 job (subprocesses): the marginal cost per job, beside
   the same multirun of a no-op Hydra app on dpexp's config (Hydra's own per-job cost).
@@ -85,7 +85,7 @@ def bench_reference(compiled_1000: float) -> dict:
 
 def run_grid(n: int, duration: float, root: Path | None, workers: int | None = None) -> float:
     """n K2_scale points of one ship and sea through the grid path of ``dpexp run grid=...``
-    (dpexp.runner.run_many: validate, prepare, engine.integrate_iter in threads, finish, write run.h5
+    (dpexp.batch.run_many: validate, prepare, engine.integrate_iter in threads, finish, write run.h5
     and metrics.json while the threads go on) when ``root`` is given; without ``root`` the same minus
     the files. Returns the wall time from the job's composed config on (Hydra composes it once per
     job, before the task starts: that cost is in the hydra figures)."""
@@ -93,7 +93,8 @@ def run_grid(n: int, duration: float, root: Path | None, workers: int | None = N
 
     from dpexp import compose
     from dpexp import engine as eng
-    from dpexp.runner import finish, prepare, run_many
+    from dpexp.batch import run_many
+    from dpexp.runner import finish, prepare
     from dpexp.validation import validate
 
     base = OmegaConf.to_container(compose([*BASE, f"sim.duration={duration}"]), resolve=True)

@@ -143,13 +143,21 @@ def _report(args: list[str]) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``dpexp`` console script."""
+    """Entry point of the ``dpexp`` console script. Exit codes: 0 success; 2 bad input or an output
+    location that cannot be written before anything starts; 1 a fault during a run; 130 Ctrl-C.
+    Each failure is one line on stderr, never a traceback (the user's own HYDRA_FULL_ERROR=1 shows
+    one): Hydra is told to raise its errors here instead of printing them."""
+    from dpexp import faults
+
     args = sys.argv[1:] if argv is None else list(argv)
     if not args or args[0] in ("-h", "--help", "help"):
         print(USAGE, end="")
         return 0
     cmd, rest = args[0], args[1:]
     commands = {"run": _run, "ship": _ship, "sweep": _sweep, "report": _report}
+    saved = os.environ.get("HYDRA_FULL_ERROR")
+    debug = saved == "1"
+    os.environ["HYDRA_FULL_ERROR"] = "1"
     try:
         if cmd == "version":
             from dpexp import __version__
@@ -159,10 +167,28 @@ def main(argv: list[str] | None = None) -> int:
         if cmd not in commands:
             known = ", ".join([*commands, "version"])
             raise BadInputError(f"command: '{cmd}' is not known; allowed: {known}")
+        if cmd == "run" and not any(a.split("=")[0] in _NO_CHECK for a in rest):
+            faults.check_output(rest)
         return commands[cmd](rest)
-    except BadInputError as err:
+    except (BadInputError, faults.OutputError) as err:
         print(f"dpexp: error: {err}", file=sys.stderr)
-        return 2
+        return faults.EXIT_UNUSABLE
+    except KeyboardInterrupt:
+        print("dpexp: interrupted", file=sys.stderr)
+        return faults.EXIT_INTERRUPTED
+    except Exception as err:  # noqa: BLE001 - anything else: one line, never a traceback
+        if debug:
+            raise
+        config_error = type(err).__module__.split(".")[0] in ("hydra", "omegaconf")
+        print(f"dpexp: error: {faults.fault_line(err)}", file=sys.stderr)
+        if config_error or (isinstance(err, OSError) and not faults.started()):
+            return faults.EXIT_UNUSABLE
+        return faults.EXIT_FAULT
+    finally:
+        if saved is None:
+            os.environ.pop("HYDRA_FULL_ERROR", None)
+        else:
+            os.environ["HYDRA_FULL_ERROR"] = saved
 
 
 if __name__ == "__main__":

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-from collections import deque
-from collections.abc import Iterable
 from contextlib import contextmanager
 from dataclasses import replace
 from functools import lru_cache
@@ -234,32 +232,15 @@ def simulate_config(cfg: Config, resolved: str = "", overrides: list[str] | None
 
 
 def write_result(run_dir: Path, result: RunResult, compression: str = "none") -> None:
-    """run.h5 and metrics.json of one run (both atomic)."""
+    """run.h5 and metrics.json of one run (both atomic). If metrics.json cannot be written, the run.h5
+    just written is removed again, so a run is either whole or not there; the error is raised."""
     write_run(run_dir / "run.h5", result, compression)
     units = {k: METRIC_UNITS.get(k, "") for k in result.metrics}
-    write_metrics(run_dir / "metrics.json", result.metrics, units, result.status, result.overrides)
-
-
-def run_many(points: Iterable[tuple[DictConfig | dict, Path, list[str], str | None]],
-             workers: int | None = None):
-    """Simulate (config, run_dir, overrides, resolved) points in parallel threads and write each run's
-    files; ``resolved`` is the config's text (dpexp.store.config_text) when the caller has it already,
-    else None. Yields (index, RunResult) in order as each run is written. Points are validated and
-    prepared as the threads need them, and one run's files are written while the threads integrate the
-    next ones (dpexp.engine.integrate_iter), so any number of points streams through bounded memory."""
-    queue: deque = deque()
-
-    def problems():
-        for cfg, run_dir, overrides, resolved in points:
-            eff, prob = prepare(validate(cfg))
-            queue.append((config_text(cfg) if resolved is None else resolved, run_dir, overrides, eff, prob))
-            yield prob
-
-    for i, traj in enumerate(eng.integrate_iter(problems(), workers)):
-        resolved, run_dir, overrides, eff, prob = queue.popleft()
-        result = finish(eff, prob, traj, resolved, overrides)
-        write_result(run_dir, result, eff.store.compression)
-        yield i, result
+    try:
+        write_metrics(run_dir / "metrics.json", result.metrics, units, result.status, result.overrides)
+    except BaseException:
+        (run_dir / "run.h5").unlink(missing_ok=True)
+        raise
 
 
 def run_job(cfg: DictConfig, run_dir: Path, overrides: list[str], progress: bool,

@@ -10,7 +10,6 @@ the runs, not on the order they finished or on interruptions.
 from __future__ import annotations
 
 import copy
-import fcntl
 import functools
 import itertools
 import json
@@ -24,9 +23,10 @@ import yaml
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from dpexp.atomic import TMP_SUFFIX, atomic_write
+from dpexp.atomic import TMP_SUFFIX, atomic_write, locked, owner_gone
 
 TABLE = "metrics.csv"
+TABLE_LOCK = f".{TABLE}.lock"
 FIRST = ["job", "run_dir", "status"]
 UNREADABLE = "unreadable"  # the status of a row whose run.h5 or metrics.json cannot be read
 MAX_JSON = 16 << 20  # bytes: a metrics.json is a few kB
@@ -66,19 +66,24 @@ def _write_table(sweep_dir: Path, rows: list[dict]) -> Path:
         frame = frame.sort_values(first[:2] if "point" in first else ["job"], kind="stable")
         frame = frame.reset_index(drop=True)
     frame = frame[first + sorted(c for c in frame.columns if c not in first)]
-    return atomic_write(sweep_dir / TABLE, lambda tmp: frame.to_csv(tmp, index=False))
+    with locked(sweep_dir / TABLE_LOCK):  # also when called without update_table (collect)
+        return atomic_write(sweep_dir / TABLE, lambda tmp: frame.to_csv(tmp, index=False))
 
 
 def update_table(sweep_dir: Path, *rows: dict[str, Any]) -> Path:
-    """Put ``rows`` into ``sweep_dir/metrics.csv`` (replacing rows of the same jobs), under a lock."""
-    sweep_dir.mkdir(parents=True, exist_ok=True)
+    """Put ``rows`` into ``sweep_dir/metrics.csv`` (replacing rows of the same jobs), under the table's
+    lock, so concurrent writers never lose each other's rows; the table is replaced atomically, so a
+    reader without the lock always sees a whole one. An unreadable table is started afresh (the end
+    of the multirun rebuilds it from the run files)."""
     jobs = {int(r["job"]) for r in rows}
-    with open(sweep_dir / f".{TABLE}.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
+    with locked(sweep_dir / TABLE_LOCK):
         old = []
         if (sweep_dir / TABLE).is_file():
-            table = pd.read_csv(sweep_dir / TABLE, dtype={"run_dir": str})
-            old = [r for r in table.to_dict("records") if int(r["job"]) not in jobs]
+            try:
+                table = pd.read_csv(sweep_dir / TABLE, dtype={"run_dir": str})
+                old = [r for r in table.to_dict("records") if int(r["job"]) not in jobs]
+            except (ValueError, KeyError, TypeError, pd.errors.ParserError, UnicodeDecodeError):
+                old = []
         return _write_table(sweep_dir, [*old, *rows])
 
 
@@ -160,11 +165,20 @@ def collect(sweep_dir: str | Path) -> Path:
 
 
 def clean_temporaries(run_dir: Path) -> int:
-    """Remove temporary files a killed process left in ``run_dir``; returns how many."""
-    stale = list(run_dir.glob(f".*{TMP_SUFFIX}")) if run_dir.is_dir() else []
+    """Remove the temporary files in ``run_dir`` whose writer is gone (dpexp.atomic.owner_gone): what a
+    killed process left, never a file another live process is writing; returns how many."""
+    try:
+        stale = [p for p in run_dir.glob(f".*{TMP_SUFFIX}") if owner_gone(p)] if run_dir.is_dir() else []
+    except OSError:
+        return 0
+    removed = 0
     for path in stale:
-        path.unlink(missing_ok=True)
-    return len(stale)
+        try:
+            path.unlink()
+            removed += 1
+        except OSError:  # gone meanwhile, or a directory we may not change: nothing to do
+            pass
+    return removed
 
 
 def reusable(run_dir: Path, resolved: str) -> tuple[str, dict] | None:

@@ -1,0 +1,136 @@
+"""Write faults and interrupts: one line naming the path and the cause, the pre-run probe of the
+output location, and the exit codes.
+
+Exit codes: 2 when the output location is unusable before anything starts (:func:`check_output`),
+1 for a fault during a run, 130 for Ctrl-C (dpexp.cli.main prints ``dpexp: interrupted``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import os
+import re
+from pathlib import Path
+
+from dpexp.atomic import temporary_name
+
+EXIT_FAULT = 1
+EXIT_UNUSABLE = 2
+EXIT_INTERRUPTED = 130
+PROBE_BYTES = 64 << 10  # written by the probe: room for Hydra's .hydra files and the log
+_STARTED = [False]
+
+
+class OutputError(ValueError):
+    """The output location cannot take the run; ``str(err)`` is one line (exit code 2)."""
+
+
+def mark_started() -> None:
+    """Note that a run has started in this process: a write fault from now on is exit code 1."""
+    _STARTED[0] = True
+
+
+def started() -> bool:
+    """Whether a run has started in this process (:func:`mark_started`)."""
+    return _STARTED[0]
+
+
+def disk_errno(err: BaseException) -> int | None:
+    """The errno of an OSError, or the one HDF5 quotes in its message ("errno = 28"), else None."""
+    if isinstance(err, OSError) and err.errno:
+        return err.errno
+    found = re.search(r"errno = (\d+)", str(err))
+    return int(found.group(1)) if found else None
+
+
+def fault_line(err: BaseException, path: str | Path | None = None) -> str:
+    """One line for ``err``: ``cannot write PATH: CAUSE`` for a disk error (an OSError, or an HDF5
+    error quoting an errno), else ``Type: first line of the message``."""
+    code = disk_errno(err)
+    where = path if path is not None else getattr(err, "filename", None)
+    if code is not None:
+        cause = os.strerror(code)
+        return f"cannot write {shown(where)}: {cause}" if where else f"{cause} ({type(err).__name__})"
+    text = (str(err).strip().splitlines() or [""])[0].strip("'")
+    return f"{type(err).__name__}: {text}" if text else type(err).__name__
+
+
+def probe_writable(directory: Path) -> None:
+    """Raise OSError unless files can be written in ``directory``, or, where it does not exist yet,
+    in its nearest existing ancestor (which must then be a directory): a probe file, named like a
+    temporary of this process (dpexp.atomic), is created there exclusively, PROBE_BYTES are
+    written to it and it is removed."""
+    base = Path(os.path.abspath(directory))
+    while not base.exists() and base != base.parent:
+        base = base.parent
+    if not base.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, f"{base} is not a directory", str(directory))
+    probe = temporary_name(base / "dpexp-probe")
+    try:
+        fd = os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except OSError as err:
+        raise type(err)(err.errno, err.strerror, str(directory)) from None
+    try:
+        os.write(fd, bytes(PROBE_BYTES))
+    except OSError as err:
+        raise type(err)(err.errno, err.strerror, str(directory)) from None
+    finally:
+        os.close(fd)
+        probe.unlink(missing_ok=True)
+
+
+def check_output(args: list[str]) -> None:
+    """Before ``dpexp run ARGS`` starts Hydra: raise OutputError (one line naming the key) unless the
+    run's directory (``hydra.run.dir``; a multirun's ``hydra.sweep.dir``) can be written. A config
+    that does not compose is left to the pre-check, which names the bad override."""
+    multirun = "-m" in args or "--multirun" in args
+    key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
+    overrides = [a for a in args if not a.startswith("-")]
+    try:
+        from hydra.core.override_parser.overrides_parser import OverridesParser
+
+        from dpexp.api import compose
+
+        fixed = [o.input_line for o in OverridesParser.create().parse_overrides(overrides)
+                 if not o.is_sweep_override()]
+        hydra = compose(fixed, return_hydra_config=True).hydra
+        directory = Path(str(hydra.sweep.dir if multirun else hydra.run.dir))
+    except Exception:  # noqa: BLE001 - any composition error is the pre-check's to report
+        return
+    named = key if any(a.split("=")[0].lstrip("+") == key for a in overrides) else "paths.runs"
+    try:
+        probe_writable(directory)
+    except OSError as err:
+        raise OutputError(f"{named}: cannot write {directory}: {err.strerror or err}; choose a "
+                          "writable directory") from None
+
+
+def shown(path: str | Path) -> str:
+    """``path`` relative to the working directory when it lies inside it, else as it is."""
+    rel = os.path.relpath(path) if os.path.isabs(path) else str(path)
+    return str(path) if rel.startswith("..") else rel
+
+
+def record_failure(run_dir: Path, overrides: list[str], err: BaseException) -> str:
+    """Record a failed run where anything can still be written: ``error.txt`` (the traceback) and
+    ``metrics.json`` with status failed, each atomic (either may be missing when the disk is full).
+    Returns the one line for stderr: ``dpexp: error: cannot write PATH: CAUSE`` for a disk error,
+    else ``dpexp: failed: Type: message (details in .../error.txt)``."""
+    import traceback
+
+    from dpexp.atomic import atomic_write
+    from dpexp.store import write_metrics
+
+    detail = "".join(traceback.format_exception(err))
+    wrote = True
+    try:
+        atomic_write(run_dir / "error.txt", lambda tmp: tmp.write_text(detail))
+    except OSError:
+        wrote = False
+    with contextlib.suppress(OSError):
+        write_metrics(run_dir / "metrics.json", {}, {}, "failed", overrides)
+    if disk_errno(err) is not None:
+        return f"dpexp: error: {fault_line(err)}"
+    where = f" (details in {shown(run_dir / 'error.txt')})" if wrote else ""
+    return f"dpexp: failed: {fault_line(err)}{where}"

@@ -1,0 +1,160 @@
+"""A new HDF5 run file written with h5py's low-level API, safe on every error path (dpexp.store.write_run).
+
+h5py's high-level objects cost several times more for the ~20 datasets and ~60 attributes of a run;
+the file holds exactly what they would write, and h5py reads it as usual.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import errno
+import os
+from pathlib import Path
+
+import h5py
+import numpy as np
+from h5py import h5a, h5d, h5f, h5g, h5p, h5s, h5t
+
+
+class Writer:
+    """A new HDF5 file written with h5py's low-level API: datasets (intermediate groups created),
+    groups and attributes stored as h5py's high-level API stores them (str as variable-length UTF-8,
+    Python int as int64, float as float64).
+
+    Safe on every error path. HDF5 frees an object whose close fails (a flush meeting a full disk)
+    but keeps its id, and closing that id again (at the latest in HDF5's exit handler) crashes the
+    process. So raw data go straight to the file in each write call (no sieve buffer, no chunk
+    cache), the file is flushed before it is closed, and once any call has failed, HDF5's file
+    descriptor is pointed at an in-memory file (:meth:`_abandon`): the closes that follow cannot
+    fail, and every id is closed, innermost first, before the error goes on.
+    """
+
+    _STR = h5py.string_dtype()
+    _FAPL = h5p.create(h5p.FILE_ACCESS)
+    _FAPL.set_sieve_buf_size(0)
+    _FAPL.set_cache(0, 0, 0, 0.75)  # no raw-data chunk cache: chunks are written by the write call
+
+    def __init__(self, path: Path, size: int = 0):
+        self.path = path
+        self.fid = h5f.create(str(path).encode(), h5f.ACC_TRUNC, fapl=self._FAPL)
+        self._abandoned = False
+        try:
+            reserve(self.fid.get_vfd_handle(), size)
+        except BaseException:
+            self._close_abandoned()
+            raise
+        self._lcpl = h5p.create(h5p.LINK_CREATE)
+        self._lcpl.set_create_intermediate_group(True)
+        self._lcpl.set_char_encoding(h5t.CSET_UTF8)
+        self._scalar = h5s.create(h5s.SCALAR)
+        self._types: dict = {}
+
+    def __enter__(self) -> Writer:
+        return self
+
+    def __exit__(self, kind, err, tb) -> None:
+        if kind is not None:
+            self._close_abandoned()
+            return
+        try:
+            h5f.flush(self.fid)
+        except BaseException:
+            self._close_abandoned()
+            raise
+        self.fid.close()
+        os.truncate(self.path, os.stat(self.path).st_size)  # give back what was reserved beyond the end
+
+    def _abandon(self) -> None:
+        """Send HDF5's further writes to this file into memory (the temporary is removed anyway)."""
+        if self._abandoned:
+            return
+        self._abandoned = True
+        fd = self.fid.get_vfd_handle()
+        mem = os.memfd_create("dpexp-abandoned") if hasattr(os, "memfd_create") else \
+            os.open(os.devnull, os.O_RDWR)
+        try:
+            os.dup2(mem, fd)
+        finally:
+            os.close(mem)
+
+    def _close_abandoned(self) -> None:
+        self._abandon()
+        with contextlib.suppress(Exception):  # after a failed flush HDF5 frees the file, reports failure
+            self.fid.close()
+
+    def attr(self, obj, name: str, value) -> None:
+        """Attribute ``name`` = ``value`` (a str or a number) on the object id ``obj``."""
+        data = np.array(value, dtype=self._STR) if isinstance(value, str) else np.asarray(value)
+        types = self._types.get(data.dtype)
+        if types is None:
+            types = self._types[data.dtype] = (h5t.py_create(data.dtype, logical=True),
+                                               h5t.py_create(data.dtype))
+        space = self._scalar if data.ndim == 0 else h5s.create_simple(data.shape)
+        aid = h5a.create(obj, name.encode(), types[0], space)
+        try:
+            aid.write(data, mtype=types[1])
+        except BaseException:
+            self._abandon()
+            raise
+        finally:
+            aid.close()
+
+    def dataset(self, name: str, data: np.ndarray, attrs: dict, gzip: bool = False) -> None:
+        """Dataset ``name`` holding ``data`` (contiguous, or chunked, shuffled and gzip level 4)."""
+        data = np.ascontiguousarray(data)
+        dcpl = None
+        if gzip:
+            dcpl = h5p.create(h5p.DATASET_CREATE)
+            dcpl.set_chunk(h5py.filters.guess_chunk(data.shape, None, data.dtype.itemsize))
+            dcpl.set_shuffle()
+            dcpl.set_deflate(4)
+        did = h5d.create(self.fid, name.encode(), h5t.py_create(data.dtype, logical=True),
+                         h5s.create_simple(data.shape), dcpl=dcpl, lcpl=self._lcpl)
+        try:
+            if data.size:
+                did.write(h5s.ALL, h5s.ALL, data)
+            for key, value in attrs.items():
+                self.attr(did, key, value)
+        except BaseException:
+            self._abandon()
+            raise
+        finally:
+            did.close()
+
+    def group(self, name: str, attrs: dict) -> None:
+        """Group ``name`` with the given attributes."""
+        gid = h5g.create(self.fid, name.encode(), lcpl=self._lcpl)
+        try:
+            for key, value in attrs.items():
+                self.attr(gid, key, value)
+        except BaseException:
+            self._abandon()
+            raise
+        finally:
+            gid.close()
+
+
+def reserve(fd: int, size: int) -> None:
+    """Reserve ``size`` bytes of disk for the file open as ``fd`` without changing its length (Linux
+    fallocate with FALLOC_FL_KEEP_SIZE), so that a full disk or quota shows here, as an OSError,
+    before HDF5 writes; a no-op where the system or the file system cannot reserve."""
+    if size <= 0 or _FALLOCATE is None:
+        return
+    if _FALLOCATE(fd, 1, 0, size) != 0:
+        code = ctypes.get_errno()
+        if code not in (errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL):
+            raise OSError(code, os.strerror(code))
+
+
+def _fallocate():
+    try:
+        fn = ctypes.CDLL(None, use_errno=True).fallocate
+    except (OSError, AttributeError):
+        return None
+    fn.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int64, ctypes.c_int64]
+    fn.restype = ctypes.c_int
+    return fn
+
+
+_FALLOCATE = _fallocate()
