@@ -52,7 +52,8 @@ def wave_field(cfg: Config):
     w, ship = cfg.sea.waves, cfg.ship
     if not w.enabled:
         return None, "none"
-    key = (repr(w), ship.Lpp, ship.B, ship.T, ship.hydro_file, cfg.sim.seed)
+    sha = hydro_db(ship.hydro_file).sha256 if ship.hydro_file else None  # a file changed in place: new field
+    key = (repr(w), ship.Lpp, ship.B, ship.T, ship.hydro_file, sha, cfg.sim.seed)
     if key not in _FIELDS:
         if len(_FIELDS) >= 16:
             _FIELDS.pop(next(iter(_FIELDS)))

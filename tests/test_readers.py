@@ -400,3 +400,17 @@ def test_load_mss_names_the_bad_field(edit, needle, tmp_path, mss_dir) -> None:
     with pytest.raises(HydroFileError, match=r"^" + str(path).replace(".", r"\.")) as info:
         load_mss(path)
     assert needle in str(info.value) and "\n" not in str(info.value)
+
+
+def test_wave_field_cache_follows_the_hydro_file_content(tmp_path, mss_dir) -> None:
+    import dpexp
+    from dpexp import runner
+    from dpexp.validation import validate
+
+    hydro = tmp_path / "ship.mat"
+    shutil.copy(mss_dir / "supply.mat", hydro)
+    cfg = validate(dpexp.compose(["sea=state3", f"ship.hydro_file={hydro}", "sim.duration=5"]))
+    first, _ = runner.wave_field(cfg)
+    assert runner.wave_field(cfg)[0] is first
+    shutil.copy(mss_dir / "semisub.mat", hydro)
+    assert runner.wave_field(cfg)[0] is not first
