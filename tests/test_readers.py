@@ -259,6 +259,12 @@ def test_a_run_is_rerun_after_its_hydro_file_changed(tmp_path, mss_dir) -> None:
     shutil.copy(mss_dir / "semisub.mat", hydro)
     assert "(reused)" not in run()
     assert "(reused)" in run()
+    real = tmp_path / "run" / "run.h5"  # a real run file cut in half: one clear error, then run again
+    real.write_bytes(real.read_bytes()[: real.stat().st_size // 2])
+    with pytest.raises(RunFileError, match="truncated"):
+        load_run(real)
+    assert "(reused)" not in run()
+    assert load_run(real).status == "ok"
 
 
 # ------------------------------------------------------------------ damaged MSS files: simulate and import
