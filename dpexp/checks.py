@@ -6,6 +6,7 @@ Each failure is a one-line :class:`~dpexp.validation.ConfigError` naming the fie
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from pathlib import Path
 from typing import Any
@@ -13,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from dpexp.schema import CHOICES, LENGTHS, MAX_GRID_POINTS, RANGES, Config, GridConfig, ShipConfig, SimConfig
-from dpexp.validation import ConfigError, in_range, number, range_text, show
+from dpexp.validation import ConfigError, in_range, number, show
 
 MATRICES = ("ship.M", "ship.D")
 GRID_MODES = ("product", "zip")
@@ -36,7 +37,7 @@ def check_values(cfg: Config) -> None:
     w = cfg.sea.waves
     if w.enabled and w.hs <= 0:
         raise ConfigError(f"sea.waves.hs: {show(w.hs)} is not allowed with sea.waves.enabled: true; allowed: "
-                          f"{range_text('sea.waves.hs', RANGES['sea.waves.hs'])} and > 0, or enabled: false")
+                          "hs > 0, or enabled: false")
     if not cfg.paths.runs.strip():
         raise ConfigError("paths.runs: empty path; allowed: a directory, e.g. runs")
     if cfg.grid is not None:
@@ -143,6 +144,12 @@ def check_grid(grid: GridConfig, cfg: Config) -> None:
                               "controller.K2_scale")
         if not values:
             raise ConfigError(f"grid.params.{key}: empty list; allowed: a list of one or more values")
+        for i, v in enumerate(values):
+            try:  # a point's overrides are written as text (dpexp.sweep.grid_points)
+                json.dumps(v) if isinstance(v, (list, dict)) else str(v)
+            except (TypeError, ValueError):
+                raise ConfigError(f"grid.params.{key}[{i}]: {show(v)} is not allowed; allowed: values of "
+                                  f"{key}") from None
     sizes = [len(v) for v in grid.params.values()]
     if grid.mode == "zip" and len(set(sizes)) > 1:
         raise ConfigError(f"grid.params: with mode zip every list must have the same length (got {sizes})")

@@ -29,7 +29,10 @@ class ConfigError(ValueError):
 
 def show(value: Any) -> str:
     """A value as written in a message: its repr, shortened to 60 characters."""
-    text = repr(value)
+    try:
+        text = repr(value)
+    except ValueError:  # an int beyond Python's digit limit for str()
+        text = f"<an integer of {value.bit_length()} bits>" if isinstance(value, int) else "<a value>"
     return text if len(text) <= 60 else text[:57] + "..."
 
 
@@ -82,11 +85,13 @@ def number(value: Any, path: str, kind: type) -> float | int:
 def _text(value: Any, path: str) -> str:
     if not isinstance(value, (str, int, float)) or isinstance(value, bool):
         raise ConfigError(f"{path}: expected a string, got {show(value)}")
-    text = str(value)
     try:
+        text = str(value)
         text.encode("utf-8")
     except UnicodeEncodeError:  # e.g. undecodable bytes of a command line
-        raise ConfigError(f"{path}: {show(text)} is not valid UTF-8 text") from None
+        raise ConfigError(f"{path}: {show(value)} is not valid UTF-8 text") from None
+    except ValueError:  # an int beyond Python's digit limit for str()
+        raise ConfigError(f"{path}: expected a string, got {show(value)}") from None
     if "\x00" in text:
         raise ConfigError(f"{path}: {show(text)} contains a NUL character")
     return text
