@@ -29,6 +29,8 @@ def _composition_error(err: Exception) -> str:
     """One line from a Hydra composition or override error."""
     text = str(err).strip()
     lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    if getattr(err, "full_key", None) and lines:  # an OmegaConf error, e.g. a bad ${...}
+        return f"{err.full_key}: {lines[0]}"
     if "Could not find '" in text and "Available options" in text:
         group = text.split("Could not find '")[1].split("'")[0]
         name, _, choice = group.rpartition("/")
@@ -261,6 +263,15 @@ def _grid_size(cfg: dict) -> int:
     return len(points)
 
 
+def _check_output_dir(full, multirun: bool) -> None:
+    """hydra.run.dir (hydra.sweep.dir in a multirun) must not be empty: Hydra would write into the
+    working directory."""
+    key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
+    value = full.hydra.sweep.dir if multirun else full.hydra.run.dir
+    if value is None or not str(value).strip():
+        raise PrecheckError(f"{key}: empty path; allowed: a directory, e.g. runs/one")
+
+
 def _check_budget(typed_jobs: list) -> None:
     """The resource budget of every job (dpexp/budget.py, when present)."""
     try:
@@ -296,6 +307,7 @@ def check_overrides(overrides: list[str], multirun: bool) -> int:
             if not multirun and full.hydra.sweeper.get("params"):
                 raise PrecheckError("hydra.sweeper.params: a sweep file (+sweep=NAME) needs -m "
                                     "(dpexp run -m ...); allowed without -m: no sweep file")
+            _check_output_dir(full, multirun)
             typed = validate(cfg)
             _check_hydro(typed)
             typed_jobs.append((typed, _grid_size(cfg)))
