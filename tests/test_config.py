@@ -229,7 +229,8 @@ def test_a_command_line_sweep_wins_over_the_sweep_file():
     (["grid=k2_scale", "grid.params={controller.K2_scale:[1,-1]}"], False, "grid.params.controller.K2_scale"),
     (["grid=k2_scale", "+grid.params={sim.bogus:[1]}"], False, "grid.params.sim.bogus"),
     (["+sim.seed=3"], False, "sim.seed"), (["sim.seed=[1,2"], False, "sim.seed"),
-    (["hydra.run.dir="], False, "hydra.run.dir"), (["hydra.sweep.dir=", "sim.seed=0,1"], True, "hydra.sweep.dir"),
+    (["hydra.run.dir="], False, "hydra.run.dir"),
+    (["hydra.sweep.dir=", "sim.seed=0,1"], True, "hydra.sweep.dir"),
     (["hydra.run.dir=${nope}"], False, "hydra.run.dir"), (["ship=glob(titanic*)"], True, "ship"),
 ])
 def test_precheck_refuses_with_one_line(overrides, multirun, field):
