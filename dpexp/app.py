@@ -39,19 +39,19 @@ def run_point(cfg: DictConfig, run_dir: Path, overrides: list[str], progress: bo
 
     mark_started()
     resolved = config_text(cfg)
-    with locked(run_dir / LOCK, f"dpexp: waiting for another process writing {shown(run_dir)}"):
-        clean_temporaries(run_dir)
-        old = reusable(run_dir, resolved)
-        if old is not None:
-            return old[0], old[1], True
-        try:
+    try:
+        with locked(run_dir / LOCK, f"dpexp: waiting for another process writing {shown(run_dir)}"):
+            clean_temporaries(run_dir)
+            old = reusable(run_dir, resolved)
+            if old is not None:
+                return old[0], old[1], True
             res = run_job(cfg, run_dir, overrides, progress, resolved)
             return res.status, res.metrics, False
-        except ConfigError:
-            raise
-        except Exception as err:  # noqa: BLE001 - a failed run is recorded, never raised, in a sweep
-            print(record_failure(run_dir, overrides, err), file=sys.stderr)
-            return "failed", {}, False
+    except ConfigError:
+        raise
+    except Exception as err:  # noqa: BLE001 - a failed run is recorded, never raised, in a sweep
+        print(record_failure(run_dir, overrides, err), file=sys.stderr)
+        return "failed", {}, False
 
 
 GRID_BATCH = 32  # finished points per update of the grid's metrics.csv
@@ -93,7 +93,8 @@ def _grid(cfg: DictConfig, job_dir: Path, overrides: list[str]) -> list[dict]:
             row(i, *old)
             reused += 1
     table = _GridTable(job_dir, rows)
-    with tqdm(total=len(todo), desc=f"dpexp grid {cfg.grid.name}", unit="run", delay=2.0) as bar:
+    with tqdm(total=len(todo), desc=f"dpexp grid {cfg.grid.name}", unit="run", delay=2.0,
+              disable=None) as bar:  # no bar when stderr is not a terminal
         batch = ((points[i][1], job_dir / str(i), [*overrides, *points[i][0]], texts[i]) for i in todo)
         for done in run_many(batch, reuse=reusable):
             row(todo[done.index], done.status, done.metrics)

@@ -50,7 +50,11 @@ def run_many(points: Iterable[tuple[DictConfig | dict, Path, list[str], str | No
     def problems():
         for i, (cfg, run_dir, overrides, resolved) in enumerate(points):
             lock = ExitStack()
-            lock.enter_context(locked(run_dir / LOCK))
+            try:
+                lock.enter_context(locked(run_dir / LOCK))
+            except OSError as err:  # the run directory cannot be written at all
+                found.append(Done(i, "failed", {}, False, record_failure(run_dir, overrides, err)))
+                continue
             text = config_text(cfg) if resolved is None else resolved
             old = reuse(run_dir, text) if reuse is not None else None
             if old is not None:

@@ -175,6 +175,7 @@ def main(argv: list[str] | None = None) -> int:
         return faults.EXIT_UNUSABLE
     except KeyboardInterrupt:
         print("dpexp: interrupted", file=sys.stderr)
+        faults.clean_interrupted()
         return faults.EXIT_INTERRUPTED
     except Exception as err:  # noqa: BLE001 - anything else: one line, never a traceback
         if debug:

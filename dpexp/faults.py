@@ -11,6 +11,7 @@ import contextlib
 import errno
 import os
 import re
+import time
 from pathlib import Path
 
 from dpexp.atomic import temporary_name
@@ -27,8 +28,18 @@ class OutputError(ValueError):
 
 
 def mark_started() -> None:
-    """Note that a run has started in this process: a write fault from now on is exit code 1."""
+    """Note that a run has started in this process: a write fault from now on is exit code 1.
+
+    In a launcher's worker process (joblib), Ctrl-C is left to the main process, which stops the
+    workers and removes what they leave (:func:`clean_interrupted`); a worker that took it itself
+    would print tracebacks from wherever it was."""
     _STARTED[0] = True
+    import multiprocessing
+    import signal
+    import threading
+
+    if multiprocessing.parent_process() is not None and threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def started() -> bool:
@@ -113,8 +124,8 @@ def shown(path: str | Path) -> str:
 
 
 def record_failure(run_dir: Path, overrides: list[str], err: BaseException) -> str:
-    """Record a failed run where anything can still be written: ``error.txt`` (the traceback) and
-    ``metrics.json`` with status failed, each atomic (either may be missing when the disk is full).
+    """Record a failed run where anything can still be written: ``metrics.json`` with status failed,
+    then ``error.txt`` (the traceback), each atomic (either may be missing when the disk is full).
     Returns the one line for stderr: ``dpexp: error: cannot write PATH: CAUSE`` for a disk error,
     else ``dpexp: failed: Type: message (details in .../error.txt)``."""
     import traceback
@@ -123,14 +134,44 @@ def record_failure(run_dir: Path, overrides: list[str], err: BaseException) -> s
     from dpexp.store import write_metrics
 
     detail = "".join(traceback.format_exception(err))
+    with contextlib.suppress(OSError):  # first: the status matters more than the details
+        write_metrics(run_dir / "metrics.json", {}, {}, "failed", overrides)
     wrote = True
     try:
         atomic_write(run_dir / "error.txt", lambda tmp: tmp.write_text(detail))
     except OSError:
         wrote = False
-    with contextlib.suppress(OSError):
-        write_metrics(run_dir / "metrics.json", {}, {}, "failed", overrides)
     if disk_errno(err) is not None:
         return f"dpexp: error: {fault_line(err)}"
     where = f" (details in {shown(run_dir / 'error.txt')})" if wrote else ""
     return f"dpexp: failed: {fault_line(err)}{where}"
+
+
+def clean_interrupted(timeout: float = 2.0) -> int:
+    """After Ctrl-C in a multirun: remove from its sweep directory the temporaries whose owner is gone
+    (worker processes killed by their launcher cannot remove their own), waiting up to ``timeout``
+    seconds for the killed workers to be reaped. Returns how many were removed."""
+    try:
+        from hydra.core.hydra_config import HydraConfig
+
+        if not HydraConfig.initialized():
+            return 0
+        sweep = Path(str(HydraConfig.get().sweep.dir))  # only dead owners' files go: harmless elsewhere
+    except Exception:  # noqa: BLE001 - no sweep to clean
+        return 0
+    from dpexp.atomic import TMP_SUFFIX, owner_gone
+
+    removed, deadline = 0, time.monotonic() + timeout
+    try:  # a second Ctrl-C only cuts this short
+        pending = [p for depth in ("", "*/", "*/*/") for p in sweep.glob(f"{depth}.*{TMP_SUFFIX}")]
+        while pending:
+            for path in [p for p in pending if owner_gone(p)]:
+                path.unlink(missing_ok=True)
+                pending.remove(path)
+                removed += 1
+            if not pending or time.monotonic() > deadline:
+                break
+            time.sleep(0.05)
+    except (KeyboardInterrupt, OSError):
+        pass
+    return removed
