@@ -164,3 +164,40 @@ def prepare(overrides: list[str], fixed: list[str], jobs: list[list[str]]) -> li
     prune_table(directory, len(jobs))
     rest = [o for o in overrides if _key(o) != "hydra.sweep.dir"]
     return [*rest, f"hydra.sweep.dir={_quote(str(directory))}"]
+
+
+def _flat(data: object, prefix: str = "") -> dict[str, object]:
+    if not isinstance(data, dict):
+        return {prefix: data}
+    out: dict[str, object] = {}
+    for key, value in data.items():
+        out.update(_flat(value, f"{prefix}.{key}" if prefix else str(key)))
+    return out
+
+
+def config_difference(old: str, new: str, most: int = 3) -> str:
+    """The first ``most`` keys in which two resolved config texts differ, as 'key: old there, new now'."""
+    import yaml
+
+    a, b = (_flat(yaml.safe_load(t) or {}) for t in (old, new))
+    keys = [k for k in sorted(set(a) | set(b)) if a.get(k, "unset") != b.get(k, "unset")]
+    shown = "; ".join(f"{k}: {a.get(k, 'unset')} there, {b.get(k, 'unset')} now" for k in keys[:most])
+    return shown + (f"; and {len(keys) - most} more" if len(keys) > most else "")
+
+
+def refuse_replacing(run_dir: Path, resolved: str) -> None:
+    """Raise SweepDirError if ``run_dir`` holds a finished (ok or diverged) run of another config: a
+    result is never replaced by another experiment's (an unreadable or failed run may be redone)."""
+    from dpexp.store import RunFileError, read_header
+
+    path = run_dir / "run.h5"
+    if not path.is_file():
+        return
+    try:
+        head = read_header(path)
+    except RunFileError:
+        return
+    if head.status in ("ok", "diverged") and head.config != resolved:
+        raise SweepDirError(f"{run_dir}: holds a finished run of another config "
+                            f"({config_difference(head.config, resolved)}); not replaced: choose another "
+                            "hydra.sweep.dir or hydra.run.dir, or move that run away")
