@@ -11,7 +11,6 @@ validated, and so is every grid point. Sweeps without ``-m``, empty sweeps and m
 
 from __future__ import annotations
 
-import copy
 import itertools
 import math
 
@@ -122,110 +121,6 @@ def _no_sweeps(parsed: list) -> None:
                                 "without -m: one value (a list is written [a,b], a string with commas 'a,b')")
 
 
-def _is_group(override: str) -> bool:
-    """A group choice (``ship=semisub``, ``+sweep=k2``, ``hydra/launcher=joblib``) or a hydra.* key:
-    these need a composition; a dotted value override (``controller.K2_scale=2``) does not."""
-    key = override.split("=", 1)[0].lstrip("+~")
-    return "." not in key or "/" in key or key.startswith("hydra.")
-
-
-def _override_error(o, err: Exception, law: object, cfg_has) -> str:
-    """One line for an override that Hydra cannot apply to the composed config."""
-    from dpexp.validation import allowed_keys
-
-    key, text = o.key_or_group, str(err)
-    if text.startswith("Could not override") and isinstance(o.value(), dict) and cfg_has(key):
-        return (f"{key}: a mapping is merged into the existing one, and a key of it is not there; to add "
-                f"keys use +{o.input_line}")
-    if text.startswith("Could not override"):
-        return f"{key}: unknown key; allowed: {', '.join(allowed_keys(key, law)) or 'see dpexp/conf'}"
-    if text.startswith("Could not append"):
-        return f"{key}: already in the config; set it with {o.input_line[1:]} (or force with +{o.input_line})"
-    cause = err.__cause__ or err
-    return f"{getattr(cause, 'full_key', '') or key}: {str(cause).strip().splitlines()[0]}"
-
-
-def _composed(groups: tuple, cache: dict) -> tuple:
-    """(composed config with hydra node, plain unresolved job config, the same resolved or None when it
-    has interpolations) for one set of group choices, composed once."""
-    from hydra.core.hydra_config import HydraConfig
-    from omegaconf import OmegaConf
-    from omegaconf.errors import OmegaConfBaseException
-
-    from dpexp.api import compose
-
-    if groups not in cache:
-        full = compose(list(groups), return_hydra_config=True)
-        base = OmegaConf.to_container(full, resolve=False)
-        base.pop("hydra", None)
-        HydraConfig.instance().set_config(full)
-        try:
-            plain = OmegaConf.to_container(OmegaConf.create(base), resolve=True)
-        except OmegaConfBaseException:
-            plain = None
-        cache[groups] = (full, base, plain if plain == base else None)
-    if cache.get("hydra") is not cache[groups][0]:
-        HydraConfig.instance().set_config(cache[groups][0])  # for ${hydra:...} interpolations
-        cache["hydra"] = cache[groups][0]
-    return cache[groups]
-
-
-def _plain_value(value) -> bool:
-    """A value that Hydra sets as it is: no mapping (Hydra merges those), no ${...} interpolation."""
-    if isinstance(value, list):
-        return all(_plain_value(v) for v in value)
-    return not isinstance(value, dict) and not (isinstance(value, str) and "${" in value)
-
-
-def _fast(values: list, plain: dict | None) -> dict | None:
-    """The job config by plain dict updates when Hydra's would give the same (existing keys set to
-    plain values in a config without interpolations); else None. Much cheaper than OmegaConf."""
-    if plain is None:
-        return None
-    cfg = copy.deepcopy(plain)
-    for o in values:
-        *parents, leaf = o.key_or_group.split(".")
-        node = cfg
-        for part in parents:
-            node = node.get(part) if isinstance(node, dict) else None
-        if (o.is_add() or o.is_delete() or o.is_force_add() or o.package is not None
-                or not isinstance(node, dict) or leaf not in node or not _plain_value(o.value())):
-            return None
-        node[leaf] = o.value()
-    return cfg
-
-
-def _job_config(job: list[str], cache: dict, parser) -> tuple[dict, object]:
-    """The resolved plain config of one job and its composed config with the hydra node: one
-    composition per distinct set of group choices, then the value overrides applied to a copy by
-    Hydra's own code and the ``${...}`` interpolations resolved (hydra: resolvers included)."""
-    from hydra._internal.config_loader_impl import ConfigLoaderImpl
-    from hydra.errors import ConfigCompositionException
-    from omegaconf import OmegaConf
-    from omegaconf.errors import OmegaConfBaseException
-
-    full, base, plain = _composed(tuple(o for o in job if _is_group(o)), cache)
-    values = parser.parse_overrides([o for o in job if not _is_group(o)])
-    fast = _fast(values, plain)
-    if fast is not None:
-        return fast, full
-    cfg = OmegaConf.create(base)
-    OmegaConf.set_struct(cfg, True)
-    ctl = base.get("controller")
-    law = ctl.get("name") if isinstance(ctl, dict) else None
-    for o in values:
-        try:
-            ConfigLoaderImpl._apply_overrides_to_config([o], cfg)
-        except ConfigCompositionException as err:
-            has = lambda k: OmegaConf.select(cfg, k) is not None  # noqa: E731
-            raise PrecheckError(_override_error(o, err, law, has)) from None
-    try:
-        return OmegaConf.to_container(cfg, resolve=True), full
-    except OmegaConfBaseException as err:
-        key = getattr(err, "full_key", "") or "config"
-        raise PrecheckError(f"{key}: {str(err).splitlines()[0]}") from None
-
-
 def _check_hydro(cfg) -> None:
     """An MSS hydro file must load (dpexp.runner's cache keeps it for the run) and, for fluid memory,
     have its *ABC.mat fit."""
@@ -291,6 +186,7 @@ def check_overrides(overrides: list[str], multirun: bool) -> int:
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
 
+    from dpexp.jobconfig import job_config
     from dpexp.validation import ConfigError, validate
 
     cache: dict = {}
@@ -303,7 +199,7 @@ def check_overrides(overrides: list[str], multirun: bool) -> int:
             _no_sweeps(parser.parse_overrides(overrides))
             jobs = [overrides]
         for job in jobs:
-            cfg, full = _job_config(job, cache, parser)
+            cfg, full = job_config(job, cache, parser)
             if not multirun and full.hydra.sweeper.get("params"):
                 raise PrecheckError("hydra.sweeper.params: a sweep file (+sweep=NAME) needs -m "
                                     "(dpexp run -m ...); allowed without -m: no sweep file")
