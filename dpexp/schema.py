@@ -243,8 +243,8 @@ RANGES: dict[str, Range] = {
     "ship.M": Range(-1e15, 1e15, "kg, kg m, kg m^2", "entries; also symmetric positive definite"),
     "ship.D": Range(-1e15, 1e15, "N s/m, N s, N m s", "entries; the diagonal also >= 0"),
     "ship.crossflow_cd": Range(0.0, 5.0, "", "Hoerner's 2-D coefficients lie in 0.5..2", open_low=True),
-    "ship.wind.AF": Range(0.0, 1e5, "m^2", "a 400 m container ship has ~2.4e4 m^2 laterally", open_low=True),
-    "ship.wind.AL": Range(0.0, 1e5, "m^2", open_low=True),
+    "ship.wind.AF": Range(0.0, 1e5, "m^2", "frontal; a 400 m container ship has ~4e3 m^2", open_low=True),
+    "ship.wind.AL": Range(0.0, 1e5, "m^2", "lateral; a 400 m container ship has ~2.4e4 m^2", open_low=True),
     "ship.wind.sL": Range(-1000.0, 1000.0, "m"),
     "ship.wind.Loa": Range(0.1, 1000.0, "m"),
     # sea: waves (JONSWAP and the MSS-style draw), current, wind, slowly varying bias
