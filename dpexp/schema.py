@@ -1,4 +1,5 @@
-"""Dataclass schemas of every config group (validation is in :mod:`dpexp.validation`)."""
+"""Dataclass schemas of every config group, and the documented range of every number in them
+(:data:`RANGES`, with units and reasons); validation is in :mod:`dpexp.validation` and :mod:`dpexp.checks`."""
 
 from __future__ import annotations
 
