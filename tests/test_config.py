@@ -159,11 +159,20 @@ HOSTILE = [
 
 
 @pytest.mark.parametrize("override", HOSTILE)
-def test_hostile_value_is_one_line_naming_the_field(override, tmp_path, capsys):
-    key = override.split("=")[0]
+def test_hostile_value_is_one_line_naming_the_field(override):
+    """Through the pre-check's own composition (one shared cache: about 1 ms per case)."""
+    from dpexp.jobconfig import job_config
+    from dpexp.precheck import _parser
+
+    if not _JOBS:
+        _JOBS.update(parser=_parser(), cache={})
+    cfg, _ = job_config([override], _JOBS["cache"], _JOBS["parser"])
     with pytest.raises(ConfigError) as err:
-        validate(compose([override]))
-    assert str(err.value).startswith(key) and "\n" not in str(err.value), str(err.value)
+        validate(cfg)
+    assert str(err.value).startswith(override.split("=")[0]) and "\n" not in str(err.value), str(err.value)
+
+
+_JOBS: dict = {}
 
 
 @pytest.mark.parametrize("override", ["sim.duration=1e308", "sea.waves.direction=nan", "sim.seed=2**64"])
