@@ -32,15 +32,6 @@ UNREADABLE = "unreadable"  # the status of a row whose run.h5 or metrics.json ca
 MAX_JSON = 16 << 20  # bytes: a metrics.json is a few kB
 
 
-def _small_text(path: Path, limit: int = MAX_JSON) -> str:
-    """The text of a small regular file; ValueError for anything else (a FIFO never blocks the reader)."""
-    if not path.is_file():
-        raise ValueError("not a regular file")
-    if path.stat().st_size > limit:
-        raise ValueError(f"{path.stat().st_size} bytes, too large for a run's record")
-    return path.read_text(encoding="utf-8")
-
-
 def override_columns(overrides: list[str]) -> dict[str, str]:
     """``key=value`` overrides as columns (group choices such as ``+sweep=NAME`` included)."""
     cols = {}
@@ -59,15 +50,17 @@ def make_row(job: int, run_dir: str, status: str, overrides: list[str], metrics:
 
 
 def _write_table(sweep_dir: Path, rows: list[dict]) -> Path:
-    """metrics.csv sorted by job (and grid point), the fixed columns first, the rest by name."""
+    """metrics.csv sorted by job (and grid point), the fixed columns first, the rest by name; replaced
+    atomically. A caller that reads the table (or the runs) to write it holds the table's lock,
+    ``locked(sweep_dir / TABLE_LOCK)`` (dpexp.atomic.locked, which the holder may take again), over
+    the read and the write, as :func:`update_table` does."""
     frame = pd.DataFrame(rows, columns=None if rows else FIRST)
     first = [c for c in ("job", "point", "run_dir", "status") if c in frame.columns]
     if len(frame):
         frame = frame.sort_values(first[:2] if "point" in first else ["job"], kind="stable")
         frame = frame.reset_index(drop=True)
     frame = frame[first + sorted(c for c in frame.columns if c not in first)]
-    with locked(sweep_dir / TABLE_LOCK):  # also when called without update_table (collect)
-        return atomic_write(sweep_dir / TABLE, lambda tmp: frame.to_csv(tmp, index=False))
+    return atomic_write(sweep_dir / TABLE, lambda tmp: frame.to_csv(tmp, index=False))
 
 
 def update_table(sweep_dir: Path, *rows: dict[str, Any]) -> Path:
@@ -85,6 +78,15 @@ def update_table(sweep_dir: Path, *rows: dict[str, Any]) -> Path:
             except (ValueError, KeyError, TypeError, pd.errors.ParserError, UnicodeDecodeError):
                 old = []
         return _write_table(sweep_dir, [*old, *rows])
+
+
+def _small_text(path: Path, limit: int = MAX_JSON) -> str:
+    """The text of a small regular file; ValueError for anything else (a FIFO never blocks the reader)."""
+    if not path.is_file():
+        raise ValueError("not a regular file")
+    if path.stat().st_size > limit:
+        raise ValueError(f"{path.stat().st_size} bytes, too large for a run's record")
+    return path.read_text(encoding="utf-8")
 
 
 def _hydra_overrides(run_dir: Path) -> list[str]:
