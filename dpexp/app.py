@@ -110,8 +110,9 @@ def _grid(cfg: DictConfig, job_dir: Path, overrides: list[str]) -> list[dict]:
 
 
 class _GridTable:
-    """The rows of a grid not yet in its metrics.csv, and the errors printed so far (each once); a
-    table that cannot be written is said once and the grid goes on (its rows are in memory)."""
+    """The rows of a grid not yet in its metrics.csv, and the errors printed so far (each cause once:
+    a full disk fails every point alike); a table that cannot be written is said once and the grid
+    goes on (its rows are in memory)."""
 
     def __init__(self, job_dir: Path, rows: list[dict]):
         self.job_dir, self.rows, self.written, self.said = job_dir, rows, 0, set()
@@ -129,8 +130,12 @@ class _GridTable:
             self.written = len(self.rows)
 
     def report(self, line: str) -> None:
-        if line and line not in self.said:
-            self.said.add(line)
+        """Print ``line`` unless one of the same cause was (the same fault at another point)."""
+        import re
+
+        cause = re.sub(r"(cannot write|details in) \S+", r"\1", line)
+        if line and cause not in self.said:
+            self.said.add(cause)
             print(line, file=sys.stderr)
 
 
