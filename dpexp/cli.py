@@ -181,7 +181,8 @@ def main(argv: list[str] | None = None) -> int:
         if debug:
             raise
         config_error = type(err).__module__.split(".")[0] in ("hydra", "omegaconf")
-        print(f"dpexp: error: {faults.fault_line(err)}", file=sys.stderr)
+        line = faults.config_line(err) if config_error else faults.fault_line(err)
+        print(f"dpexp: error: {line}", file=sys.stderr)
         if config_error or (isinstance(err, OSError) and not faults.started()):
             return faults.EXIT_UNUSABLE
         return faults.EXIT_FAULT

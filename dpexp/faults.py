@@ -67,6 +67,14 @@ def fault_line(err: BaseException, path: str | Path | None = None) -> str:
     return f"{type(err).__name__}: {text}" if text else type(err).__name__
 
 
+def config_line(err: BaseException) -> str:
+    """One line for an error Hydra or OmegaConf raised for the command line: its message's lines
+    joined (Hydra's advice is on the second), at most 300 characters."""
+    text = str(err).split("\nConfig search path:")[0]  # Hydra's search path: noise on one line
+    text = " ".join(line.strip() for line in text.splitlines() if line.strip()).strip("'")
+    return text if len(text) <= 300 else text[:297] + "..."
+
+
 def probe_writable(directory: Path) -> None:
     """Raise OSError unless files can be written in ``directory``, or, where it does not exist yet,
     in its nearest existing ancestor (which must then be a directory): a probe file, named like a
