@@ -16,7 +16,6 @@ writes its manifest ``sweep.json`` (the overrides of every job, in job order):
 
 from __future__ import annotations
 
-import fcntl
 import hashlib
 import json
 import re
@@ -70,10 +69,16 @@ def sweep_dir(overrides: list[str], fixed: list[str]) -> tuple[Path, bool]:
     return path, given
 
 
-def _finished_overrides(run_dir: Path) -> dict | None:
-    """The overrides (as key -> value) of the finished run in ``run_dir`` (None if there is none)."""
+def _columns(overrides: list[str]) -> dict[str, str]:
+    """A job's overrides as key -> value, without Hydra's own keys (a run's task overrides never hold
+    them; ``hydra.sweep.dir`` or a launcher does not change what a job computes)."""
     from dpexp.sweep import override_columns
 
+    return {k: v for k, v in override_columns(overrides).items() if not k.startswith("hydra")}
+
+
+def _finished_overrides(run_dir: Path) -> dict | None:
+    """The overrides (as key -> value) of the finished run in ``run_dir`` (None if there is none)."""
     meta = run_dir / "metrics.json"
     try:
         data = json.loads(meta.read_text())
@@ -81,7 +86,7 @@ def _finished_overrides(run_dir: Path) -> dict | None:
         return None
     if not isinstance(data, dict) or data.get("status") not in ("ok", "diverged"):
         return None
-    return override_columns([str(o) for o in data.get("overrides", [])])
+    return _columns([str(o) for o in data.get("overrides", [])])
 
 
 def _holds_result(run_dir: Path) -> bool:
@@ -102,13 +107,11 @@ def _old_jobs(directory: Path) -> list[list[str]] | None:
 
 def check_conflicts(directory: Path, jobs: list[list[str]], given: bool) -> None:
     """Refuse a sweep whose job N would replace a finished run of other overrides in ``directory``."""
-    from dpexp.sweep import override_columns
-
     old = _old_jobs(directory)
     for i, job in enumerate(jobs):
-        want = override_columns(job)
+        want = _columns(job)
         if old is not None and i < len(old):
-            have = override_columns(old[i])
+            have = _columns(old[i])
             if have == want:
                 continue
             finished = _holds_result(directory / str(i))
@@ -128,13 +131,13 @@ def prune_table(directory: Path, n_jobs: int) -> None:
     """Drop the rows of jobs >= ``n_jobs`` from ``directory/metrics.csv`` (under the table's lock)."""
     import pandas as pd
 
-    from dpexp.sweep import TABLE, _write_table
+    from dpexp.atomic import locked
+    from dpexp.sweep import TABLE, TABLE_LOCK, _write_table
 
     table = directory / TABLE
     if not table.is_file():
         return
-    with open(directory / f".{TABLE}.lock", "a") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
+    with locked(directory / TABLE_LOCK):
         try:
             rows = pd.read_csv(table, dtype={"run_dir": str})
         except (OSError, ValueError):
