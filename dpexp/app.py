@@ -47,11 +47,19 @@ def run_point(cfg: DictConfig, run_dir: Path, overrides: list[str], progress: bo
                 return old[0], old[1], True
             res = run_job(cfg, run_dir, overrides, progress, resolved)
             return res.status, res.metrics, False
-    except ConfigError:
-        raise
+    except ConfigError as err:
+        if not _in_multirun():  # a run refused before it started: exit 2 (hydra_main)
+            raise
+        # a multirun's job refused at its start (its disk filled meanwhile, say): a row, the sweep goes on
+        print(record_failure(run_dir, overrides, err), file=sys.stderr)
+        return "failed", {}, False
     except Exception as err:  # noqa: BLE001 - a failed run is recorded, never raised, in a sweep
         print(record_failure(run_dir, overrides, err), file=sys.stderr)
         return "failed", {}, False
+
+
+def _in_multirun() -> bool:
+    return HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN
 
 
 GRID_BATCH = 32  # finished points per update of the grid's metrics.csv
