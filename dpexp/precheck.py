@@ -129,8 +129,12 @@ def _check_hydro(cfg) -> None:
         return
     from dpexp.runner import hydro_db
 
+    from dpexp.validation import ConfigError
+
     try:
         db = hydro_db(ship.hydro_file)
+    except ConfigError as err:  # hydro_db's own line names the file and the cause
+        raise PrecheckError(str(err)) from None
     except Exception as err:  # noqa: BLE001 - any reader error means: not an MSS vessel file
         raise PrecheckError(f"ship.hydro_file: {ship.hydro_file} is not an MSS vessel file "
                             f"({type(err).__name__}: {err})") from None

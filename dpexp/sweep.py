@@ -145,7 +145,8 @@ def collect(sweep_dir: str | Path) -> Path:
     run directory; a job directory that holds a batched grid gives one row per point (job, point)."""
     sweep_dir = Path(sweep_dir)
     if not sweep_dir.is_dir():
-        raise FileNotFoundError(f"DIR: no such directory: {sweep_dir}")
+        what = "is not a directory" if sweep_dir.exists() else "no such directory"
+        raise FileNotFoundError(f"DIR: {what}: {sweep_dir}")
     from dpexp.sweepdir import job_count
 
     n_jobs = job_count(sweep_dir)  # the current sweep definition's jobs (its manifest), if known
