@@ -76,9 +76,11 @@ def owner_gone(tmp: Path, now: float | None = None) -> bool:
 
 
 def _named(err: OSError, path: Path, tmp: Path) -> OSError:
-    """``err`` naming ``path`` (the file the caller asked for) instead of the temporary."""
+    """``err`` naming ``path`` (the file the caller asked for) instead of the temporary, marked as
+    an error while writing (``err.writing``, read by dpexp.faults.fault_line)."""
     if err.errno and err.filename in (None, str(tmp), tmp):
-        return type(err)(err.errno, err.strerror or os.strerror(err.errno), str(path))
+        err = type(err)(err.errno, err.strerror or os.strerror(err.errno), str(path))
+    err.writing = True
     return err
 
 

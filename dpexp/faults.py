@@ -56,13 +56,17 @@ def disk_errno(err: BaseException) -> int | None:
 
 
 def fault_line(err: BaseException, path: str | Path | None = None) -> str:
-    """One line for ``err``: ``cannot write PATH: CAUSE`` for a disk error (an OSError, or an HDF5
-    error quoting an errno), else ``Type: first line of the message``."""
+    """One line for ``err``: ``cannot write PATH: CAUSE`` for an error while writing (an OSError
+    marked by dpexp.atomic, or an HDF5 error quoting an errno), ``PATH: CAUSE`` for another OSError,
+    else ``Type: first line of the message``."""
     code = disk_errno(err)
     where = path if path is not None else getattr(err, "filename", None)
     if code is not None:
         cause = os.strerror(code)
-        return f"cannot write {shown(where)}: {cause}" if where else f"{cause} ({type(err).__name__})"
+        if not where:
+            return f"{cause} ({type(err).__name__})"
+        verb = "cannot write " if getattr(err, "writing", False) or not isinstance(err, OSError) else ""
+        return f"{verb}{shown(where)}: {cause}"
     text = (str(err).strip().splitlines() or [""])[0].strip("'")
     return f"{type(err).__name__}: {text}" if text else type(err).__name__
 

@@ -79,7 +79,9 @@ def write_run(path: str | Path, result: RunResult, compression: str = "none") ->
         code = disk_errno(err)
         if code is None:
             raise
-        raise OSError(code, os.strerror(code), str(path)) from err
+        failed = OSError(code, os.strerror(code), str(path))
+        failed.writing = True
+        raise failed from err
 
 
 def write_metrics(path: str | Path, metrics: dict[str, float], units: dict[str, str], status: str,
