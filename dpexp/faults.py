@@ -21,6 +21,7 @@ EXIT_UNUSABLE = 2
 EXIT_INTERRUPTED = 130
 PROBE_BYTES = 64 << 10  # written by the probe: room for Hydra's .hydra files and the log
 _STARTED = [False]
+_OTHER_CONFIG = {"--config-name", "-cn", "--config-path", "-cp", "--config-dir", "-cd"}
 
 
 class OutputError(ValueError):
@@ -107,6 +108,8 @@ def check_output(args: list[str]) -> None:
     """Before ``dpexp run ARGS`` starts Hydra: raise OutputError (one line naming the key) unless the
     run's directory (``hydra.run.dir``; a multirun's ``hydra.sweep.dir``) can be written. A config
     that does not compose is left to the pre-check, which names the bad override."""
+    if any(a.split("=")[0] in _OTHER_CONFIG for a in args):
+        return  # another primary config: Hydra's own error, if any, is one line (dpexp.cli.main)
     multirun = "-m" in args or "--multirun" in args
     key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
     overrides = [a for a in args if not a.startswith("-")]
