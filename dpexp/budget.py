@@ -15,11 +15,12 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
+from dpexp.layout import LOG, THETA_ROWS
 from dpexp.schema import Config, OpenLoopConfig
 from dpexp.validation import ConfigError
 
 BASE_MEMORY = 400 * 2**20  # bytes: Python, numpy, numba, Hydra and the compiled loop (bench: ~240 MiB peak)
-LOG_COLUMNS = 43  # columns of the engine's log besides theta (dpexp.loop.L_SIZE)
+LOG_COLUMNS = LOG.size()  # columns of the engine's log besides theta (dpexp.layout.LOG)
 TABLE_BYTES = 32 * 8  # bytes per (component, heading): the wave tables and their interpolation rows
 NOISE_CACHE_STEPS = 100_000  # dpexp.engine.NOISE_CACHE_STEPS: shorter runs keep all their noise
 BLOCK = 4096  # dpexp.engine.BLOCK: steps per compiled call, whose samples a streamed run holds
@@ -44,7 +45,7 @@ def log_bytes(cfg: Config) -> tuple[int, float]:
     steps = sim.duration / sim.dt
     rows = int(min(steps / round(sim.log_dt / sim.dt), 2.0**62)) + 1
     nodes = 0 if isinstance(cfg.controller, OpenLoopConfig) else cfg.controller.nodes
-    return rows, float(rows) * (LOG_COLUMNS + 3 * nodes + 1) * 8
+    return rows, float(rows) * (LOG_COLUMNS + THETA_ROWS * nodes + 1) * 8  # + 1: the time
 
 
 def streams(cfg: Config) -> bool:

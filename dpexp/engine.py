@@ -17,9 +17,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from dpexp.kernels import W_BETA
-from dpexp.kernels_waves import SC_SIZE, WS_ROWS
-from dpexp.loop import A_SIZE, L_SIZE, R_ROWS, STATUS_OK, run_block
+from dpexp.layout import ACC, HEADING, LOG, PHASORS, SCRATCH, THETA_ROWS, WAVE_ROWS, WAVE_SC, WAVE_SUMS, WORK
+from dpexp.loop import STATUS_OK, run_block
 
 AHEAD = 4  # runs per thread submitted ahead of the one a caller of integrate_iter waits for
 BLOCK = 4096  # steps per compiled call (a run over NOISE_CACHE_STEPS also draws its noise per block)
@@ -29,12 +28,12 @@ class Trajectory(NamedTuple):
     """What one integration returns: logs (rows up to the last healthy sample), status, accumulators."""
 
     time: np.ndarray
-    log: np.ndarray  # (N, L_SIZE)
-    theta: np.ndarray  # (N, 3, l)
+    log: np.ndarray  # (N, LOG.size()): columns by name, dpexp.layout.LOG
+    theta: np.ndarray  # (N, THETA_ROWS, l)
     status: str
     steps: int
-    acc: np.ndarray
-    x: np.ndarray  # final state
+    acc: np.ndarray  # dpexp.layout.ACC
+    x: np.ndarray  # final state, dpexp.layout.STATE
 
 
 def noise_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator, np.random.Generator]:
@@ -79,12 +78,13 @@ def _readonly(a: np.ndarray) -> np.ndarray:
 
 
 def workspace(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The scratch arrays of one run: rows R_* of a common width, and the wave state (WS_ROWS, K) and
-    phasors (2, K)."""
+    """The scratch arrays of one run (dpexp.layout): rows WORK of a common width, and the wave state
+    (rows WAVE_ROWS, K) and phasors (rows PHASORS, K)."""
     p = problem
-    width = max(p.x0.shape[0], W_BETA + p.widths.shape[0], 11, SC_SIZE, p.xf0.shape[1])
+    width = max(p.x0.shape[0], SCRATCH.size(beta=p.widths.shape[0]), WAVE_SUMS.size(), WAVE_SC.size(),
+                HEADING.size(), p.xf0.shape[1])
     k = p.plant.w_omega.shape[0]
-    return np.zeros((R_ROWS, width)), np.zeros((WS_ROWS, k)), np.zeros((2, k))
+    return np.zeros((WORK.size(), width)), np.zeros((WAVE_ROWS.size(), k)), np.zeros((PHASORS.size(), k))
 
 
 Sink = Callable[[np.ndarray, np.ndarray, np.ndarray], None]  # (time, log rows, theta rows) of a block
@@ -108,9 +108,9 @@ def integrate(problem, progress: Callable[[int], None] | None = None, sink: Sink
     n_l = p.widths.shape[0]
     n_log = p.n_steps // p.log_every + 1
     rows_held = n_log if sink is None else min(n_log, BLOCK // p.log_every + 2)
-    log = np.full((rows_held, L_SIZE), np.nan)
-    log_theta = np.full((rows_held, 3, n_l), np.nan)
-    x, xf, acc = p.x0.copy(), p.xf0.copy(), np.zeros(A_SIZE)
+    log = np.full((rows_held, LOG.size()), np.nan)
+    log_theta = np.full((rows_held, THETA_ROWS, n_l), np.nan)
+    x, xf, acc = p.x0.copy(), p.xf0.copy(), ACC.zeros()
     work, wstate, wphase = workspace(p)
     iw2 = 1.0 / (p.widths * p.widths)
     status, done, row0 = STATUS_OK, 0, 0

@@ -6,30 +6,38 @@ preallocated arrays; the numpy originals they must agree with are in :mod:`dpexp
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 from numba import njit
 
+from dpexp import layout
+from dpexp.jitcache import key_caches
+from dpexp.layout import CONTROL, PLANT, SCRATCH, STATE
+
 LAW_OPEN, LAW_PROPOSED, LAW_BASELINE = 0, 1, 2
 TWO_PI = 2.0 * np.pi
-# Layout of the flat plant vector ``pp`` (dpexp.problem.plant_vector): M^-1 and D row-major, the
-# earth-fixed current, the wind [V, beta, AF, AL, sL, Loa, CDt, CDl_bow, CDl_stern, delta, cos b, sin b],
-# the air density, the bias's 1/T_b and E_b. Kernels take this one array rather than a tuple of arrays:
-# a call that passes a tuple copies and reference-counts every member.
-P_MINV, P_D, P_VC, P_WIND, P_RHO, P_TINV, P_E = 0, 9, 18, 20, 32, 33, 36
-# Cross-flow drag: on (1) / off (0), then Lpp, B, T, Hoerner's C_D (dpexp.environment.current).
-P_XF, P_XF_L, P_XF_B, P_XF_T, P_XF_CD, P_SIZE = 39, 40, 41, 42, 43, 44
+# Offsets in the plant vector ``pp`` (dpexp.layout.PLANT).
+P_D, P_VC, P_RHO = PLANT.offsets("D", "v_c", "rho_air")
+P_WIND_SPEED, P_WIND_COS, P_WIND_SIN = PLANT.offsets("wind_speed", "wind_cos", "wind_sin")
+P_AF, P_AL, P_SL, P_LOA, P_WIND_DELTA = PLANT.offsets("AF", "AL", "sL", "Loa", "wind_delta")
+P_CDT, P_CDL_BOW, P_CDL_STERN = PLANT.offsets("CDt", "CDl_bow", "CDl_stern")
+P_XF, P_XF_L, P_XF_B, P_XF_T, P_XF_CD = PLANT.offsets("crossflow", "Lpp", "B", "T", "crossflow_cd")
 XF_STRIPS = 20
 RHO_WATER = 1025.0  # kg/m^3 (MSS crossFlowDrag.m)
-# Layout of the scratch vector ``w`` (size W_BETA + l): tau, alpha1_dot, d, the force sum, the load
-# parts [bias, drift, wind, current, cross-flow], then beta. Offsets, not views: views cost reference
-# counting.
-W_TAU, W_A1D, W_D, W_F, W_PARTS, W_BETA = 0, 3, 6, 9, 12, 27
-# The RBF layout after the law's parameters in ``ctl`` (dpexp.problem.controller_vector): a flag
-# (1: centres on a per-dimension linspace with equal widths), the lower corner, the step, 1/h^2, the
-# largest |log K_j|, then K_j = exp(-|kappa_j|^2 / h^2) (l entries).
-R_FAST, R_LOW, R_STEP, R_IH2, R_LKMAX, R_K = 22, 23, 29, 35, 36, 37
+# Offsets in the scratch vector ``w`` (dpexp.layout.SCRATCH; beta_j from W_BETA).
+W_TAU, W_A1D, W_D = SCRATCH.offsets("tau", "alpha1_dot", "d")
+W_BIAS, W_DRIFT, W_WIND, W_CUR, W_XFLOW = SCRATCH.offsets("bias", "drift", "wind", "current", "crossflow")
+W_BETA = SCRATCH.offset("beta")
+# Offsets in the controller vector ``ctl`` (dpexp.layout.CONTROL; K_j from R_K).
+C_LAW, C_K1, C_K2, C_GAM, C_SIG = CONTROL.offsets("law", "K1", "K2", "Gamma", "sigma")
+C_DZ, C_RHO, C_G1, C_G2, C_TAU = CONTROL.offsets("dead_zone", "rho", "gamma1", "gamma2", "tau")
+R_FAST, R_LOW, R_STEP = CONTROL.offsets("rbf_fast", "rbf_low", "rbf_step")
+R_IH2, R_LKMAX, R_K = CONTROL.offsets("rbf_ih2", "rbf_lkmax", "rbf_K")
+# Offsets in the state x (dpexp.layout.STATE; theta (THETA_ROWS, l) row-major from X_THETA).
+X_NU, X_B, X_DELTA, X_THETA = STATE.offsets("nu", "b", "delta_hat", "theta")
 # Beyond this the factorised exponentials could overflow or underflow: the generic path is used.
-R_LIMIT = 600.0
+RBF_LIMIT = 600.0
 
 
 @njit(cache=True, inline="always")
@@ -44,12 +52,12 @@ def wrap(e):
 
 @njit(cache=True, inline="always")
 def rbf(ctl, centers, iw2, s0, s1, s2, s3, s4, s5, w):
-    """beta_j = exp(-|s - kappa_j|^2 / h_j^2) into w[W_BETA:] (Hu et al. 2019, eq. 19).
+    """beta_j = exp(-|s - kappa_j|^2 / h_j^2) into w[W_BETA:] (Hu et al. 2019, eq. 6).
 
     With centres kappa_j = low + j step and one width h (the paper's layout, Sec. 4.1) it is
     factorised exactly: beta_j = C K_j q^j, C = exp((2 s.low - |s|^2) / h^2), q = exp(2 s.step / h^2),
     K_j = exp(-|kappa_j|^2 / h^2): two exponentials instead of l. The generic sum is used for any
-    other layout and whenever a factor could leave the range of doubles (R_LIMIT).
+    other layout and whenever a factor could leave the range of doubles (RBF_LIMIT).
     """
     n_l = iw2.shape[0]
     if ctl[R_FAST] != 0.0:
@@ -60,7 +68,7 @@ def rbf(ctl, centers, iw2, s0, s1, s2, s3, s4, s5, w):
         sd = (s0 * ctl[R_STEP] + s1 * ctl[R_STEP + 1] + s2 * ctl[R_STEP + 2] + s3 * ctl[R_STEP + 3]
               + s4 * ctl[R_STEP + 4] + s5 * ctl[R_STEP + 5])
         lc, lq = (2.0 * sl - ss) * ih2, 2.0 * sd * ih2
-        if abs(lc) + (n_l - 1) * abs(lq) + ctl[R_LKMAX] < R_LIMIT:
+        if abs(lc) + (n_l - 1) * abs(lq) + ctl[R_LKMAX] < RBF_LIMIT:
             _geometric(np.exp(lc), np.exp(lq), ctl, w, n_l)
             return
     for j in range(n_l):
@@ -105,79 +113,79 @@ def _weights(x, dx, w, o, n_l, frozen, gamma, sigma, z2):
 def law(ctl, centers, iw2, eta, c, s, x, dx, eta_d, w):
     """tau (to w[W_TAU:]) and the law's state derivatives (to ``dx``) at the closed-loop state ``x``.
 
-    Hu et al. (2019): z1, alpha1, z2 (eqs. 10-13), alpha1_dot analytic (eq. 14), RBF network (eq. 19),
-    tau (eq. 23), h_r (eq. 24), delta_hat_dot (eq. 25), theta_dot with dead zone (eq. 26); the baseline
-    (eqs. 36-37) drops the dead zone and h_r. ``eta`` is the position the law sees, c, s = cos, sin of
-    eta[2]; nu = x[3:6], theta = x[9:9+3l] (row-major (3, l)), delta_hat = x[9+3l]; ``iw2`` = 1/h_j^2;
-    ``ctl`` layout: dpexp.loop.C_*; alpha1_dot goes to w[W_A1D:], beta to w[W_BETA:].
+    Hu et al. (2019): z1, z2 (eqs. 10-13), alpha1 (eq. 15), alpha1_dot analytic (eq. 14), the Gaussian
+    RBF network (eq. 6), tau (eq. 23), h_r (eq. 24), delta_hat_dot (eq. 25), theta_dot with dead zone
+    (eq. 26); the baseline (eqs. 36-37) drops the dead zone and h_r. ``eta`` is the position the law
+    sees, c, s = cos, sin of eta[2]; x, ``ctl``: layouts dpexp.layout.STATE, CONTROL (X_*, C_*);
+    ``iw2`` = 1/h_j^2; alpha1_dot goes to w[W_A1D:], beta to w[W_BETA:].
     """
-    kind = int(ctl[0])
+    kind = int(ctl[C_LAW])
     if kind == LAW_OPEN:
         for i in range(3):
-            w[W_TAU + i] = ctl[19 + i]
+            w[W_TAU + i] = ctl[C_TAU + i]
             w[W_A1D + i] = 0.0
         return
     n_l = iw2.shape[0]
-    u, v, r = x[3], x[4], x[5]
+    u, v, r = x[X_NU], x[X_NU + 1], x[X_NU + 2]
     z1x, z1y = eta[0] - eta_d[0], eta[1] - eta_d[1]
     z1r = wrap(eta[2] - eta_d[2])
-    k1x, k1y, k1r = ctl[1] * z1x, ctl[2] * z1y, ctl[3] * z1r
-    p = ctl[1] * (c * u - s * v)
-    q = ctl[2] * (s * u + c * v)
+    k1x, k1y, k1r = ctl[C_K1] * z1x, ctl[C_K1 + 1] * z1y, ctl[C_K1 + 2] * z1r
+    p = ctl[C_K1] * (c * u - s * v)
+    q = ctl[C_K1 + 1] * (s * u + c * v)
     a0 = -(-s * k1x + c * k1y) * r - (c * p + s * q)
     a1 = -(-c * k1x - s * k1y) * r - (-s * p + c * q)
-    a2 = -ctl[3] * r
+    a2 = -ctl[C_K1 + 2] * r
     w[W_A1D], w[W_A1D + 1], w[W_A1D + 2] = a0, a1, a2
     z2x = u + (c * k1x + s * k1y)
     z2y = v + (-s * k1x + c * k1y)
     z2r = r + k1r
-    t0 = -(c * z1x + s * z1y) - ctl[4] * z2x
-    t1 = -(-s * z1x + c * z1y) - ctl[5] * z2y
-    t2 = -z1r - ctl[6] * z2r
+    t0 = -(c * z1x + s * z1y) - ctl[C_K2] * z2x
+    t1 = -(-s * z1x + c * z1y) - ctl[C_K2 + 1] * z2y
+    t2 = -z1r - ctl[C_K2 + 2] * z2r
     rbf(ctl, centers, iw2, u, v, r, a0, a1, a2, w)
     robust = kind == LAW_PROPOSED
-    o0 = _weights(x, dx, w, 9, n_l, robust and abs(z2x) < ctl[13], ctl[7], ctl[10], z2x)
-    o1 = _weights(x, dx, w, 9 + n_l, n_l, robust and abs(z2y) < ctl[14], ctl[8], ctl[11], z2y)
-    o2 = _weights(x, dx, w, 9 + 2 * n_l, n_l, robust and abs(z2r) < ctl[15], ctl[9], ctl[12], z2r)
+    o0 = _weights(x, dx, w, X_THETA, n_l, robust and abs(z2x) < ctl[C_DZ], ctl[C_GAM], ctl[C_SIG], z2x)
+    o1 = _weights(x, dx, w, X_THETA + n_l, n_l, robust and abs(z2y) < ctl[C_DZ + 1], ctl[C_GAM + 1],
+                  ctl[C_SIG + 1], z2y)
+    o2 = _weights(x, dx, w, X_THETA + 2 * n_l, n_l, robust and abs(z2r) < ctl[C_DZ + 2], ctl[C_GAM + 2],
+                  ctl[C_SIG + 2], z2r)
     w[W_TAU], w[W_TAU + 1], w[W_TAU + 2] = t0 + o0, t1 + o1, t2 + o2
-    last = 9 + 3 * n_l
     if not robust:
-        dx[last] = 0.0
+        dx[X_DELTA] = 0.0
         return
-    delta = x[last]
+    delta = x[X_DELTA]
     nz2 = np.sqrt(z2x * z2x + z2y * z2y + z2r * z2r)
-    gain = delta * delta / (delta * nz2 + ctl[16])
+    gain = delta * delta / (delta * nz2 + ctl[C_RHO])
     w[W_TAU] -= z2x * gain
     w[W_TAU + 1] -= z2y * gain
     w[W_TAU + 2] -= z2r * gain
-    dx[last] = ctl[17] * (nz2 - ctl[18] * delta)
+    dx[X_DELTA] = ctl[C_G1] * (nz2 - ctl[C_G2] * delta)
 
 
 @njit(cache=True, inline="always")
 def _wind(pp, x, c, s, w):
-    """Blendermann (1994) wind load into w[W_PARTS+6:], as dpexp.environment.wind.wind_force; c, s = cos,
+    """Blendermann (1994) wind load into w[W_WIND:], as dpexp.environment.wind.wind_force; c, s = cos,
     sin psi.
 
     cos(beta_w - psi) and sin(beta_w - psi) come from the stored cos, sin beta_w; cos g and sin |g| from
     the relative wind itself, so one atan2 is the only transcendental call.
     """
-    o = W_PARTS + 6
+    o = W_WIND
     w[o] = w[o + 1] = w[o + 2] = 0.0
-    speed = pp[P_WIND]
+    speed = pp[P_WIND_SPEED]
     if speed == 0.0:
         return
-    cb, sb = pp[P_WIND + 10], pp[P_WIND + 11]
-    u_rw = x[3] - speed * (cb * c + sb * s)
-    v_rw = x[4] - speed * (sb * c - cb * s)
+    cb, sb = pp[P_WIND_COS], pp[P_WIND_SIN]
+    u_rw = x[X_NU] - speed * (cb * c + sb * s)
+    v_rw = x[X_NU + 1] - speed * (sb * c - cb * s)
     v2 = u_rw * u_rw + v_rw * v_rw
     if v2 == 0.0:
         return
     vr = np.sqrt(v2)
     cg, sg = u_rw / vr, abs(v_rw) / vr  # cos g, sin |g| with g = -atan2(v_rw, u_rw)
     g = np.arctan2(abs(v_rw), u_rw)
-    b = P_WIND
-    AF, AL, sL, Loa, CDt, delta = pp[b + 2], pp[b + 3], pp[b + 4], pp[b + 5], pp[b + 6], pp[b + 9]
-    cdl_af = pp[b + 7] if cg >= 0.0 else pp[b + 8]
+    AF, AL, sL, Loa, CDt, delta = pp[P_AF], pp[P_AL], pp[P_SL], pp[P_LOA], pp[P_CDT], pp[P_WIND_DELTA]
+    cdl_af = pp[P_CDL_BOW] if cg >= 0.0 else pp[P_CDL_STERN]
     cdl = cdl_af * AF / AL
     s2 = 2.0 * sg * cg
     den = 1.0 - 0.5 * delta * (1.0 - cdl / CDt) * s2 * s2
@@ -191,8 +199,8 @@ def _wind(pp, x, c, s, w):
 
 @njit(cache=True, inline="always")
 def _crossflow(pp, u_r, v_r, r, w):
-    """Cross-flow drag of nu_r into w[W_PARTS+12:], as dpexp.environment.current.crossflow_drag."""
-    o = W_PARTS + 12
+    """Cross-flow drag of nu_r into w[W_XFLOW:], as dpexp.environment.current.crossflow_drag."""
+    o = W_XFLOW
     w[o] = w[o + 1] = w[o + 2] = 0.0
     if pp[P_XF] == 0.0:
         return
@@ -214,18 +222,21 @@ def _crossflow(pp, u_r, v_r, r, w):
 @njit(cache=True, inline="always")
 def environment_loads(pp, x, c, s, drift, w):
     """d = R^T b + drift + wind + D (nu - nu_r) + cross-flow drag(nu_r), body frame, to w[W_D:]; its
-    parts [bias, drift, wind, current, cross-flow] to w[W_PARTS:]; c, s = cos, sin psi."""
-    o = W_PARTS
-    w[o] = c * x[6] + s * x[7]
-    w[o + 1] = -s * x[6] + c * x[7]
-    w[o + 2] = x[8]
+    parts to w[W_BIAS:], w[W_DRIFT:], w[W_WIND:], w[W_CUR:], w[W_XFLOW:]; c, s = cos, sin psi."""
+    w[W_BIAS] = c * x[X_B] + s * x[X_B + 1]
+    w[W_BIAS + 1] = -s * x[X_B] + c * x[X_B + 1]
+    w[W_BIAS + 2] = x[X_B + 2]
     for i in range(3):
-        w[o + 3 + i] = drift[i]
+        w[W_DRIFT + i] = drift[i]
     _wind(pp, x, c, s, w)
     vb0 = c * pp[P_VC] + s * pp[P_VC + 1]
     vb1 = -s * pp[P_VC] + c * pp[P_VC + 1]
     for i in range(3):
-        w[o + 9 + i] = pp[P_D + 3 * i] * vb0 + pp[P_D + 3 * i + 1] * vb1
-    _crossflow(pp, x[3] - vb0, x[4] - vb1, x[5], w)
+        w[W_CUR + i] = pp[P_D + 3 * i] * vb0 + pp[P_D + 3 * i + 1] * vb1
+    _crossflow(pp, x[X_NU] - vb0, x[X_NU + 1] - vb1, x[X_NU + 2], w)
     for i in range(3):
-        w[W_D + i] = w[o + i] + w[o + 3 + i] + w[o + 6 + i] + w[o + 9 + i] + w[o + 12 + i]
+        w[W_D + i] = w[W_BIAS + i] + w[W_DRIFT + i] + w[W_WIND + i] + w[W_CUR + i] + w[W_XFLOW + i]
+
+
+# Offsets above come from dpexp.layout: the numba cache of every function here is keyed on both sources.
+CACHE_KEYED = key_caches(sys.modules[__name__], (sys.modules[__name__], layout))

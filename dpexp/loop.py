@@ -1,6 +1,6 @@
 """The compiled closed loop (numba): one block of fixed-step RK4 steps of plant, environment, sensors
-and control law, and the layouts of its arrays. dpexp.engine drives it; dpexp.reference is the plain
-numpy implementation of the same loop that tests compare against.
+and control law; the layouts of its arrays are declared in dpexp.layout. dpexp.engine drives it;
+dpexp.reference is the plain numpy implementation of the same loop that tests compare against.
 
 One step (README physics): at t_k the environment's held parts (bias noise, wave drift, sensor sample)
 are formed; the measurement eta_LF + eta_WF + noise passes the exactly discretised filter chain; then
@@ -13,48 +13,55 @@ Every array the loop touches is borrowed (dpexp.borrow), so no reference countin
 
 from __future__ import annotations
 
-import hashlib
 import sys
-from pathlib import Path
 
 import numpy as np
 from numba import njit
 
 from dpexp import borrow as borrow_module
 from dpexp import kernels, kernels_waves
+from dpexp import layout as layout_module
 from dpexp.borrow import borrow
-from dpexp.kernels import (
-    P_D,
-    P_E,
-    P_MINV,
-    P_TINV,
-    P_VC,
-    W_A1D,
-    W_BETA,
-    W_D,
-    W_F,
-    W_PARTS,
-    W_TAU,
-    environment_loads,
-    law,
-    wrap,
+from dpexp.jitcache import key_caches
+from dpexp.kernels import environment_loads, law, wrap
+from dpexp.kernels_waves import wave_init, wave_step
+from dpexp.layout import (
+    ACC,
+    HEADING,
+    LOG,
+    MEMORY_PAIR,
+    PLANT,
+    SCRATCH,
+    STATE,
+    THETA_ROWS,
+    WAVE_SC,
+    WAVE_SUMS,
+    WORK,
 )
-from dpexp.kernels_waves import SC_SIZE, wave_init, wave_step
 
-# Layout of the controller parameter vector (see dpexp.problem.controller_vector).
-C_LAW, C_K1, C_K2, C_GAM, C_SIG, C_DZ = 0, 1, 4, 7, 10, 13
-C_RHO, C_G1, C_G2, C_TAU, C_SIZE = 16, 17, 18, 19, 22
-# Layout of the accumulators (metrics at full step rate).
-A_ABS, A_ABS_OUT, A_ENERGY, A_T_OUT, A_SIZE = 0, 3, 6, 9, 10
-# Columns of the per-sample log (everything but theta).
-(L_ETA, L_NU, L_MEAS, L_ETAC, L_NUC, L_A1D, L_TAU, L_DIST, L_BIAS, L_DRIFT, L_WIND, L_CUR, L_XFLOW,
- L_WF) = range(0, 42, 3)
-L_DELTA, L_SIZE = 42, 43
-# Rows of the per-run workspace (see workspace()): the RK4 slopes and stage, the scratch w (layout
-# dpexp.kernels.W_*), the held short vectors, the wave scratch, the filter's next state, the wave
-# state vector (layout dpexp.kernels_waves.SC_*), cos, sin of psi at the step's start and that psi.
-(R_K1, R_K2, R_K3, R_K4, R_XS, R_W, R_ETAC, R_MEAS, R_WF, R_DRIFT, R_WB, R_CS, R_WOUT, R_FNEW, R_SC,
- R_CS0, R_ROWS) = range(17)
+# Named offsets (compile-time constants) of the layouts the loop reads (dpexp.layout).
+P_MINV, P_D, P_VC, P_TINV, P_E = PLANT.offsets("Minv", "D", "v_c", "Tb_inv", "E_b")
+W_TAU, W_A1D, W_D, W_F = SCRATCH.offsets("tau", "alpha1_dot", "d", "force")
+W_BIAS, W_DRIFT, W_WIND, W_CUR, W_XFLOW = SCRATCH.offsets("bias", "drift", "wind", "current", "crossflow")
+W_BETA = SCRATCH.offset("beta")
+X_ETA, X_NU, X_B, X_DELTA, X_THETA = STATE.offsets("eta", "nu", "b", "delta_hat", "theta")
+A_ABS, A_ABS_OUT, A_ENERGY, A_T_OUT = ACC.offsets("abs_error", "abs_error_out", "energy", "t_out")
+L_ETA, L_NU, L_MEAS, L_TAU, L_DIST = LOG.offsets("eta", "nu", "eta_measured", "tau", "disturbance")
+L_ETAC, L_NUC, L_A1D, L_DELTA = LOG.offsets("controller/eta", "controller/nu", "controller/alpha1_dot",
+                                            "controller/delta_hat")
+L_BIAS, L_DRIFT, L_WIND, L_CUR, L_XFLOW = LOG.offsets(
+    *(f"disturbance_parts/{part}" for part in ("bias", "drift", "wind", "current", "crossflow")))
+L_WF = LOG.offset("eta_wf")
+# Rows of the per-run workspace (dpexp.engine.workspace; layout WORK): the RK4 slopes and stage, the
+# scratch w, the held short vectors, the wave sums, the filter's next state, the wave scalars
+# (dpexp.kernels_waves), the held eta_c's and the step's HEADING.
+R_K1, R_K2, R_K3, R_K4, R_XS, R_W = WORK.offsets("k1", "k2", "k3", "k4", "stage", "scratch")
+R_ETAC, R_MEAS, R_WF, R_DRIFT, R_WB = WORK.offsets("eta_c", "meas", "eta_wf", "drift", "w_b")
+R_CS, R_WOUT, R_FNEW = WORK.offsets("heading_c", "wave_sums", "filter_new")
+R_SC, R_CS0 = WORK.offsets("wave_sc", "heading0")
+H_COS, H_SIN, H_PSI = HEADING.offsets("cos", "sin", "psi")
+M_I, M_J, M_OFF, M_ORDER, M_AOFF = MEMORY_PAIR.offsets("i", "j", "offset", "order", "a_offset")
+WAVE_SUMS_SIZE, WAVE_SC_SIZE, HEADING_SIZE = WAVE_SUMS.size(), WAVE_SC.size(), HEADING.size()
 STATUS_OK, STATUS_DIVERGED = 0, 1
 
 
@@ -62,55 +69,60 @@ STATUS_OK, STATUS_DIVERGED = 0, 1
 def _rhs(x, dx, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm, cs0):
     """Closed-loop x_dot into ``dx``.
 
-    ``w`` is scratch (layout dpexp.kernels.W_*): after the call it holds tau and the load parts.
-    ``cs_c`` holds cos, sin of the held eta_c[2] (sampled sensors); without them the law sees x itself.
-    ``cs0`` = cos, sin of psi at the step's start and that psi (:func:`_cos_sin`).
+    ``w`` is scratch (layout SCRATCH): after the call it holds tau and the load parts. ``x``, ``dx``:
+    layout STATE. ``cs_c`` holds cos, sin of the held eta_c[2] (sampled sensors; layout HEADING);
+    without them the law sees x itself. ``cs0`` = cos, sin of psi at the step's start and that psi
+    (:func:`_cos_sin`).
     """
-    c, s = _cos_sin(x[2], cs0)
-    cc, sc = cs_c[0], cs_c[1]
+    u, v, r = x[X_NU], x[X_NU + 1], x[X_NU + 2]
+    c, s = _cos_sin(x[X_ETA + 2], cs0)
+    cc, sc = cs_c[H_COS], cs_c[H_SIN]
     if not sampled:
         for i in range(3):
-            eta_c[i] = x[i]
+            eta_c[i] = x[X_ETA + i]
         cc, sc = c, s
     law(ctl, centers, iw2, eta_c, cc, sc, x, dx, eta_d, w)
     environment_loads(pp, x, c, s, drift, w)
-    dx[0] = c * x[3] - s * x[4]
-    dx[1] = s * x[3] + c * x[4]
-    dx[2] = x[5]
+    dx[X_ETA] = c * u - s * v
+    dx[X_ETA + 1] = s * u + c * v
+    dx[X_ETA + 2] = r
     for i in range(3):
         Di = P_D + 3 * i
-        w[W_F + i] = w[W_TAU + i] + w[W_D + i] - (pp[Di] * x[3] + pp[Di + 1] * x[4] + pp[Di + 2] * x[5])
-    if fm[0].shape[0] > 0:
-        _memory(x, dx, w, c, s, pp, fm, 10 + 3 * iw2.shape[0])
+        w[W_F + i] = w[W_TAU + i] + w[W_D + i] - (pp[Di] * u + pp[Di + 1] * v + pp[Di + 2] * r)
+    if fm[0].shape[0] > 0:  # fm = (idx, A, B, C): any fluid-memory pair
+        _memory(x, dx, w, c, s, pp, fm, X_THETA + THETA_ROWS * iw2.shape[0])
     for i in range(3):
         Mi = P_MINV + 3 * i
-        dx[3 + i] = pp[Mi] * w[W_F] + pp[Mi + 1] * w[W_F + 1] + pp[Mi + 2] * w[W_F + 2]
-        dx[6 + i] = -x[6 + i] * pp[P_TINV + i] + pp[P_E + i] * w_b[i]
+        dx[X_NU + i] = pp[Mi] * w[W_F] + pp[Mi + 1] * w[W_F + 1] + pp[Mi + 2] * w[W_F + 2]
+        dx[X_B + i] = -x[X_B + i] * pp[P_TINV + i] + pp[P_E + i] * w_b[i]
 
 
 @njit(cache=True, inline="always")
 def _cos_sin(psi, cs0):
-    """cos, sin of a stage's psi from those of the step's psi0 = cs0[2] by the angle sum, with series
-    for the increment d = psi - psi0 (|d| < 1e-2 rad: truncation below 1e-20); directly otherwise."""
-    d = psi - cs0[2]
+    """cos, sin of a stage's psi from those of the step's psi0 = cs0[H_PSI] (layout HEADING) by the angle
+    sum, with series for the increment d = psi - psi0 (|d| < 1e-2 rad: truncation below 1e-20); directly
+    otherwise."""
+    d = psi - cs0[H_PSI]
     if abs(d) >= 1e-2:
         return np.cos(psi), np.sin(psi)
     d2 = d * d
     cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0 - d2 / 40320.0)))
     sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 / 5040.0)))
-    return cs0[0] * cd - cs0[1] * sd, cs0[1] * cd + cs0[0] * sd
+    return cs0[H_COS] * cd - cs0[H_SIN] * sd, cs0[H_SIN] * cd + cs0[H_COS] * sd
 
 
 @njit(cache=True, inline="always")
 def _memory(x, dx, w, c, s, pp, fm, base):
     """Fluid memory: mu_i = sum_j C_ij x_ij subtracted from the force sum, x_ij_dot = A_ij x_ij +
-    B_ij nu_r,j for the state-space fits (dpexp.problem.memory_arrays), states from x[base]."""
+    B_ij nu_r,j for the state-space fits (dpexp.problem.memory_arrays; rows of ``idx``: layout
+    MEMORY_PAIR), states from x[base] (STATE's memory)."""
     idx, A, B, C = fm
-    nu_r0 = x[3] - (c * pp[P_VC] + s * pp[P_VC + 1])
-    nu_r1 = x[4] - (-s * pp[P_VC] + c * pp[P_VC + 1])
+    nu_r0 = x[X_NU] - (c * pp[P_VC] + s * pp[P_VC + 1])
+    nu_r1 = x[X_NU + 1] - (-s * pp[P_VC] + c * pp[P_VC + 1])
     for p in range(idx.shape[0]):
-        i, j, off, n, aoff = idx[p, 0], idx[p, 1], idx[p, 2], idx[p, 3], idx[p, 4]
-        u = nu_r0 if j == 0 else (nu_r1 if j == 1 else x[5])
+        i, j, off = idx[p, M_I], idx[p, M_J], idx[p, M_OFF]
+        n, aoff = idx[p, M_ORDER], idx[p, M_AOFF]
+        u = nu_r0 if j == 0 else (nu_r1 if j == 1 else x[X_NU + 2])
         mu = 0.0
         for a in range(n):
             mu += C[off + a] * x[base + off + a]
@@ -123,10 +135,11 @@ def _memory(x, dx, w, c, s, pp, fm, base):
 
 @njit(cache=True, inline="always")
 def _accumulate(acc, x, w, eta_d, band, t, dt):
-    """Rectangle-rule integrals of |e| and tau^2 (tau in w[W_TAU:]), and the last time outside the band."""
+    """Rectangle-rule integrals of |e| and tau^2 (tau in w[W_TAU:]), and the last time outside the band
+    (layout ACC)."""
     outside = False
     for i in range(3):
-        e = x[i] - eta_d[i]
+        e = x[X_ETA + i] - eta_d[i]
         if i == 2:
             e = wrap(e)
         acc[A_ABS + i] += abs(e) * dt
@@ -153,11 +166,11 @@ def run_block(k0, k1, n_steps, log_every, row0, dt, x, xf, acc, noise_s, noise_b
     Sample k // log_every goes to row k // log_every - ``row0`` of ``log``/``log_theta``: the whole run's
     log with ``row0`` = 0, or a buffer of one block's samples (dpexp.engine's streamed runs).
 
-    ``x`` (state), ``xf`` (filter states, (3, order)), ``acc`` and the workspaces ``work`` (rows R_*) and
-    ``wstate``, ``wphase`` (the wave state: dpexp.kernels_waves.WS_* rows, the phasors) are updated in
-    place; noise rows are the block's standard normal draws; ``log``/``log_theta`` are the run's
-    preallocated logs; ``iw2`` = 1 / h_j^2. Every array is the caller's, so the loop works on borrowed
-    views (dpexp.borrow).
+    ``x`` (state, layout STATE), ``xf`` (filter states, (3, order)), ``acc`` (ACC) and the workspaces
+    ``work`` (rows WORK) and ``wstate``, ``wphase`` (the wave state: rows WAVE_ROWS, PHASORS) are updated
+    in place; noise rows are the block's standard normal draws; ``log``/``log_theta`` are the run's
+    preallocated logs (columns LOG; (3, l) weights); ``iw2`` = 1 / h_j^2. Every array is the caller's,
+    so the loop works on borrowed views (dpexp.borrow).
     """
     x, xf, acc, noise_s, noise_b = borrow(x), borrow(xf), borrow(acc), borrow(noise_s), borrow(noise_b)
     log, log_theta, v, ws, wz = borrow(log), borrow(log_theta), borrow(work), borrow(wstate), borrow(wphase)
@@ -168,9 +181,9 @@ def run_block(k0, k1, n_steps, log_every, row0, dt, x, xf, acc, noise_s, noise_b
     filt = (borrow(sens.Ad), borrow(sens.Bd), borrow(sens.Cd), borrow(sens.Dd), borrow(sens.noise_std))
     n, n_l, sampled = x.shape[0], iw2.shape[0], sens.sampled
     k1_, k2_, k3_, k4_, xs = v[R_K1, :n], v[R_K2, :n], v[R_K3, :n], v[R_K4, :n], v[R_XS, :n]
-    w, eta_c, cs_c = v[R_W, :W_BETA + n_l], v[R_ETAC, :3], v[R_CS, :2]
+    w, eta_c, cs_c = v[R_W, :W_BETA + n_l], v[R_ETAC, :3], v[R_CS, :HEADING_SIZE]
     w_b, drift = v[R_WB, :3], v[R_DRIFT, :3]
-    sc, empty, cs0 = v[R_SC, :SC_SIZE], v[R_SC, :0], v[R_CS0, :3]
+    sc, empty, cs0 = v[R_SC, :WAVE_SC_SIZE], v[R_SC, :0], v[R_CS0, :HEADING_SIZE]
     wave_init(plant, x, k0 * dt, dt, ws, wz, sc)
     sq = 1.0 / np.sqrt(dt)  # white noise of unit intensity, held over the step
     last = k1 + 1 if k1 == n_steps else k1
@@ -204,17 +217,19 @@ def _sense(j, x, v, ws, wz, sc, wv, dh, newman, filt, xf, wave_on, sampled, nois
     eta_c (and its cos, sin) and the bias noise w_b = noise / sqrt(dt) (``sq`` = 1 / sqrt(dt); rows of
     ``v``)."""
     meas, wf, eta_c, w_b = v[R_MEAS, :3], v[R_WF, :3], v[R_ETAC, :3], v[R_WB, :3]
-    c, s = np.cos(x[2]), np.sin(x[2])
-    v[R_CS0, 0], v[R_CS0, 1], v[R_CS0, 2] = c, s, x[2]
-    wave_step(wv[0], wv[1], wv[2], dh, newman, x, c, s, ws, wz, sc, v[R_WOUT, :11], wf, v[R_DRIFT, :3])
+    psi = x[X_ETA + 2]
+    c, s = np.cos(psi), np.sin(psi)
+    v[R_CS0, H_COS], v[R_CS0, H_SIN], v[R_CS0, H_PSI] = c, s, psi
+    tab, pos, amp = wv
+    wave_step(tab, pos, amp, dh, newman, x, c, s, ws, wz, sc, v[R_WOUT, :WAVE_SUMS_SIZE], wf, v[R_DRIFT, :3])
     sample = j < noise_s.shape[0]
-    nstd = filt[4]
+    nstd = filt[4]  # filt = (Ad, Bd, Cd, Dd, noise_std)
     for i in range(3):
-        meas[i] = x[i] + wave_on * wf[i] + (nstd[i] * noise_s[j, i] if sample else 0.0)
+        meas[i] = x[X_ETA + i] + wave_on * wf[i] + (nstd[i] * noise_s[j, i] if sample else 0.0)
         w_b[i] = noise_b[j, i] * sq if sample else 0.0
     if sampled:
         _filter(filt, xf, meas, eta_c, v[R_FNEW, :xf.shape[1]])
-        v[R_CS, 0], v[R_CS, 1] = np.cos(eta_c[2]), np.sin(eta_c[2])
+        v[R_CS, H_COS], v[R_CS, H_SIN] = np.cos(eta_c[2]), np.sin(eta_c[2])
 
 
 @njit(cache=True, inline="always")
@@ -222,27 +237,30 @@ def _log_state(row, theta_row, x, v, w, n_l):
     """One log sample: the state, the measurement, what the law saw, tau and the loads (``w`` as the
     first RK4 stage left it), and theta."""
     for i in range(3):
-        row[L_ETA + i] = x[i]
-        row[L_NU + i] = x[3 + i]
+        row[L_ETA + i] = x[X_ETA + i]
+        row[L_NU + i] = x[X_NU + i]
         row[L_MEAS + i] = v[R_MEAS, i]
         row[L_WF + i] = v[R_WF, i]
         row[L_ETAC + i] = v[R_ETAC, i]
-        row[L_NUC + i] = x[3 + i]
+        row[L_NUC + i] = x[X_NU + i]
         row[L_A1D + i] = w[W_A1D + i]
         row[L_TAU + i] = w[W_TAU + i]
         row[L_DIST + i] = w[W_D + i]
-    for i in range(15):
-        row[L_BIAS + i] = w[W_PARTS + i]
-    row[L_DELTA] = x[9 + 3 * n_l]
-    for i in range(3):
+        row[L_BIAS + i] = w[W_BIAS + i]
+        row[L_DRIFT + i] = w[W_DRIFT + i]
+        row[L_WIND + i] = w[W_WIND + i]
+        row[L_CUR + i] = w[W_CUR + i]
+        row[L_XFLOW + i] = w[W_XFLOW + i]
+    row[L_DELTA] = x[X_DELTA]
+    for i in range(THETA_ROWS):
         for m in range(n_l):
-            theta_row[i, m] = x[9 + i * n_l + m]
+            theta_row[i, m] = x[X_THETA + i * n_l + m]
 
 
 @njit(cache=True, inline="always")
 def _filter(filt, xf, meas, out, new):
     """One step of the discretised filter chain per channel: y = C x + D u, x <- A x + B u."""
-    Ad, Bd, Cd, Dd = filt[0], filt[1], filt[2], filt[3]
+    Ad, Bd, Cd, Dd, _ = filt
     n = xf.shape[1]
     for i in range(3):
         y = Dd[i] * meas[i]
@@ -264,24 +282,11 @@ def _healthy(x, max_pos, max_vel):
     nan = 0.0
     for i in range(x.shape[0]):
         nan += x[i] * 0.0
-    return (nan == 0.0 and abs(x[0]) <= max_pos and abs(x[1]) <= max_pos and abs(x[3]) <= max_vel
-            and abs(x[4]) <= max_vel and abs(x[5]) <= max_vel)
+    return (nan == 0.0 and abs(x[X_ETA]) <= max_pos and abs(x[X_ETA + 1]) <= max_pos
+            and abs(x[X_NU]) <= max_vel and abs(x[X_NU + 1]) <= max_vel and abs(x[X_NU + 2]) <= max_vel)
 
 
-def _key_cache_on_sources(dispatcher, modules) -> bool:
-    """Key ``dispatcher``'s numba cache on the sources of all ``modules``; True if it took effect.
-
-    numba stamps a cached function with its own file's time and size only; run_block inlines kernels
-    from other files, so after an edit there numba would silently load the old compiled loop. The
-    stamp (numba.core.caching.IndexDataCacheFile._source_stamp) becomes a hash of every source.
-    """
-    digest = hashlib.sha256(b"".join(Path(m.__file__).read_bytes() for m in modules)).hexdigest()
-    cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
-    if cache_file is None or not hasattr(cache_file, "_source_stamp"):
-        return False
-    cache_file._source_stamp = digest
-    return True
-
-
-KERNEL_MODULES = (sys.modules[__name__], kernels, kernels_waves, borrow_module)
-CACHE_KEYED = _key_cache_on_sources(run_block, KERNEL_MODULES)
+# run_block inlines kernels from other files and every kernel reads dpexp.layout: the numba cache of
+# each compiled function here is keyed on all these sources (dpexp.jitcache).
+KERNEL_MODULES = (sys.modules[__name__], kernels, kernels_waves, borrow_module, layout_module)
+CACHE_KEYED = key_caches(sys.modules[__name__], KERNEL_MODULES)

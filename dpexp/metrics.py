@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dpexp.loop import A_ABS, A_ABS_OUT, A_ENERGY, A_T_OUT
+from dpexp.layout import ACC
 
 AXES = ("north", "east", "yaw")
 DOFS = ("surge", "sway", "yaw")
@@ -36,7 +36,7 @@ def compute_metrics(acc: np.ndarray, steps: int, dt: float, theta: np.ndarray | 
     Parameters
     ----------
     acc : ndarray
-        The engine's accumulators (dpexp.loop.A_*).
+        The engine's accumulators (layout dpexp.layout.ACC).
     steps, dt :
         Steps integrated and the step (s); the simulated horizon is steps * dt.
     theta : ndarray (3, l) or None
@@ -47,16 +47,17 @@ def compute_metrics(acc: np.ndarray, steps: int, dt: float, theta: np.ndarray | 
         ``ok`` or ``diverged``; a diverged run has no settling time.
     """
     horizon = steps * dt
-    t_out = float(acc[A_T_OUT])
+    sums = ACC.unpack(acc)
+    t_out = float(sums["t_out"][0])
     settled = status == "ok" and t_out < horizon - 0.5 * dt
     out: dict[str, float] = {"duration": horizon, "settling_time": t_out if settled else float("nan")}
     for i, a in enumerate(AXES):
-        total = float(acc[A_ABS + i])
+        total = float(sums["abs_error"][i])
         out[f"mean_abs_{a}"] = total / horizon if horizon > 0 else float("nan")
-        after = (total - float(acc[A_ABS_OUT + i])) / (horizon - t_out) if settled else float("nan")
+        after = (total - float(sums["abs_error_out"][i])) / (horizon - t_out) if settled else float("nan")
         out[f"mean_abs_{a}_settled"] = after
         out[f"iae_{a}"] = total
-        out[f"control_energy_{DOFS[i]}"] = float(acc[A_ENERGY + i])
+        out[f"control_energy_{DOFS[i]}"] = float(sums["energy"][i])
     if theta is not None and theta.size:
         for i, d in enumerate(DOFS):
             out[f"theta_norm_{d}"] = float(np.linalg.norm(theta[i]))

@@ -16,18 +16,8 @@ from dpexp.control.rbf import rbf_centers
 from dpexp.environment.bias import noise_gain
 from dpexp.environment.current import current_velocity
 from dpexp.environment.wind import BLENDERMANN, RHO_AIR, wind_velocity_towards
-from dpexp.kernels import (
-    LAW_BASELINE,
-    LAW_OPEN,
-    LAW_PROPOSED,
-    P_SIZE,
-    R_IH2,
-    R_K,
-    R_LIMIT,
-    R_LKMAX,
-    R_LOW,
-    R_STEP,
-)
+from dpexp.kernels import LAW_BASELINE, LAW_OPEN, LAW_PROPOSED, RBF_LIMIT
+from dpexp.layout import CONTROL, MEMORY_PAIR, PLANT, STATE, WAVE_TABLE, state_tail
 from dpexp.schema import Config, OpenLoopConfig, ProposedConfig
 
 LAWS = {"open_loop": LAW_OPEN, "proposed": LAW_PROPOSED, "baseline": LAW_BASELINE}
@@ -36,7 +26,7 @@ LAWS = {"open_loop": LAW_OPEN, "proposed": LAW_PROPOSED, "baseline": LAW_BASELIN
 class Plant(NamedTuple):
     """Plant and environment parameters for the compiled kernels (SI)."""
 
-    pp: np.ndarray  # the flat plant vector, layout dpexp.kernels.P_*
+    pp: np.ndarray  # the flat plant vector, layout dpexp.layout.PLANT
     w_omega: np.ndarray
     w_dir: np.ndarray
     w_cos: np.ndarray
@@ -45,10 +35,10 @@ class Plant(NamedTuple):
     w_phase: np.ndarray
     w_k: np.ndarray
     w_pos: np.ndarray  # Psi_k / dh: the component's direction in heading-grid steps
-    w_tab: np.ndarray  # (K, Nh, 9): Re H, Im H (surge, sway, yaw), drift (surge, sway, yaw)
+    w_tab: np.ndarray  # (K, Nh, WAVE_TABLE.size()): Re H, Im H, drift (surge, sway, yaw each)
     w_dh: float
     w_newman: bool
-    fm_idx: np.ndarray  # (P, 5) int: DOF i, DOF j, state offset, order n, offset of A in fm_A
+    fm_idx: np.ndarray  # (P, MEMORY_PAIR.size()) int: DOF i, DOF j, state offset, order, A's offset
     fm_A: np.ndarray  # the pairs' A_r, row-major, concatenated
     fm_B: np.ndarray  # the pairs' B_r, concatenated (one entry per state)
     fm_C: np.ndarray  # the pairs' C_r, concatenated (one entry per state)
@@ -131,32 +121,31 @@ def _sensors(cfg: Config, waves_on: bool) -> tuple[Sensors, np.ndarray]:
 
 
 def controller_vector(ctl) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The law's parameters in the engine's layout (dpexp.loop.C_*, then the RBF data of
-    :func:`rbf_vector`), centres (l, 6) and widths (l,)."""
-    vec = np.zeros(22)
-    vec[0] = LAWS[ctl.name]
+    """The law's parameters in the engine's layout (dpexp.layout.CONTROL, the RBF data of
+    :func:`rbf_fields` included), centres (l, 6) and widths (l,)."""
+    values: dict[str, object] = {"law": LAWS[ctl.name]}
     if isinstance(ctl, OpenLoopConfig):
-        vec[19:22] = ctl.tau
-        return np.concatenate([vec, rbf_vector(np.zeros((0, 6)), np.zeros(0))]), np.zeros((0, 6)), np.zeros(0)
-    vec[1:4], vec[4:7], vec[7:10], vec[10:13] = ctl.K1, ctl.K2, ctl.Gamma, ctl.sigma
+        values["tau"] = ctl.tau
+        return CONTROL.pack(values, rbf_K=0), np.zeros((0, 6)), np.zeros(0)
+    values.update(K1=ctl.K1, K2=ctl.K2, Gamma=ctl.Gamma, sigma=ctl.sigma)
     if isinstance(ctl, ProposedConfig):
-        vec[13:16] = ctl.dead_zone
-        vec[16], vec[17], vec[18] = ctl.rho, ctl.gamma1, ctl.gamma2
+        values.update(dead_zone=ctl.dead_zone, rho=ctl.rho, gamma1=ctl.gamma1, gamma2=ctl.gamma2)
     centers = rbf_centers(ctl.center_low, ctl.center_high, ctl.nodes)
     widths = np.full(ctl.nodes, float(ctl.width))
-    return np.concatenate([vec, rbf_vector(centers, widths)]), centers, widths
+    values.update(rbf_fields(centers, widths))
+    return CONTROL.pack(values, rbf_K=ctl.nodes), centers, widths
 
 
-def rbf_vector(centers: np.ndarray, widths: np.ndarray) -> np.ndarray:
-    """The factorised-RBF data of dpexp.kernels.rbf (layout dpexp.kernels.R_*).
+def rbf_fields(centers: np.ndarray, widths: np.ndarray) -> dict[str, object]:
+    """The factorised-RBF data of dpexp.kernels.rbf by CONTROL field (rbf_fast, rbf_low, rbf_step,
+    rbf_ih2, rbf_lkmax, rbf_K); empty without nodes.
 
-    Flag 1 when the centres are a per-dimension linspace kappa_j = low + j step and all widths are equal
-    (the paper's layout, Hu et al. 2019, Sec. 4.1); then beta_j = C K_j q^j exactly (kernels.rbf).
+    rbf_fast is 1 when the centres are a per-dimension linspace kappa_j = low + j step and all widths are
+    equal (the paper's layout, Hu et al. 2019, Sec. 4.1); then beta_j = C K_j q^j exactly (kernels.rbf).
     """
     n_l = len(widths)
-    out = np.zeros(R_K - 22 + n_l)
     if n_l == 0:
-        return out
+        return {}
     low = centers[0]
     step = (centers[-1] - low) / (n_l - 1) if n_l > 1 else np.zeros(6)
     lin = low + np.arange(n_l)[:, None] * step
@@ -164,39 +153,44 @@ def rbf_vector(centers: np.ndarray, widths: np.ndarray) -> np.ndarray:
     fast = np.allclose(centers, lin, rtol=0.0, atol=1e-13 * scale) and np.all(widths == widths[0])
     ih2 = 1.0 / widths[0] ** 2
     logk = -np.sum(centers * centers, axis=1) * ih2
-    out[0] = float(fast and np.abs(logk).max() < R_LIMIT)
-    out[R_LOW - 22:R_LOW - 16], out[R_STEP - 22:R_STEP - 16] = low, step
-    out[R_IH2 - 22], out[R_LKMAX - 22] = ih2, np.abs(logk).max()
-    out[R_K - 22:] = np.exp(logk)
-    return out
+    return {"rbf_fast": float(fast and np.abs(logk).max() < RBF_LIMIT), "rbf_low": low, "rbf_step": step,
+            "rbf_ih2": ih2, "rbf_lkmax": np.abs(logk).max(), "rbf_K": np.exp(logk)}
 
 
-def _plant(cfg: Config, field, memory) -> Plant:
+def plant_vector(cfg: Config) -> np.ndarray:
+    """The plant and environment parameters of a validated config in the layout dpexp.layout.PLANT."""
     ship, sea = cfg.ship, cfg.sea
     coef = BLENDERMANN[ship.wind.vessel_type]
     w = ship.wind
     beta = wind_velocity_towards(sea.wind.speed, sea.wind.direction, sea.wind.convention)
-    wind = np.array([sea.wind.speed, beta, w.AF, w.AL, w.sL, w.Loa, coef.CDt, coef.CDl_bow, coef.CDl_stern,
-                     coef.delta, np.cos(beta), np.sin(beta)])
     b = sea.bias
     std = np.array(b.std) * 1e3 if b.enabled else np.zeros(3)
     T = np.array(b.T, float)
-    pp = np.concatenate([np.linalg.inv(np.array(ship.M, float)).ravel(), np.array(ship.D, float).ravel(),
-                         current_velocity(sea.current.speed, sea.current.direction), wind, [RHO_AIR],
-                         1.0 / T, noise_gain(std, T),
-                         [float(ship.crossflow), ship.Lpp, ship.B, ship.T, ship.crossflow_cd]])
-    assert pp.shape == (P_SIZE,)
-    return Plant(pp, *_wave_arrays(field), *memory_arrays(memory))
+    return PLANT.pack({
+        "Minv": np.linalg.inv(np.array(ship.M, float)), "D": np.array(ship.D, float),
+        "v_c": current_velocity(sea.current.speed, sea.current.direction),
+        "wind_speed": sea.wind.speed, "wind_cos": np.cos(beta), "wind_sin": np.sin(beta),
+        "AF": w.AF, "AL": w.AL, "sL": w.sL, "Loa": w.Loa, "CDt": coef.CDt, "CDl_bow": coef.CDl_bow,
+        "CDl_stern": coef.CDl_stern, "wind_delta": coef.delta, "rho_air": RHO_AIR,
+        "Tb_inv": 1.0 / T, "E_b": noise_gain(std, T),
+        "crossflow": float(ship.crossflow), "Lpp": ship.Lpp, "B": ship.B, "T": ship.T,
+        "crossflow_cd": ship.crossflow_cd,
+    }, complete=True)
+
+
+def _plant(cfg: Config, field, memory) -> Plant:
+    return Plant(plant_vector(cfg), *_wave_arrays(field), *memory_arrays(memory))
 
 
 def memory_arrays(memory) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The fluid-memory state-space fits of a dpexp.hydro.FluidMemory (or None) as flat arrays:
-    mu_i = sum_j C_ij x_ij, x_ij_dot = A_ij x_ij + B_ij nu_r,j (Fossen 2021, sec. 6.x; MSS *ABC.mat)."""
+    mu_i = sum_j C_ij x_ij, x_ij_dot = A_ij x_ij + B_ij nu_r,j (Fossen 2021, sec. 6.x; MSS *ABC.mat).
+    The index has one row per pair, columns dpexp.layout.MEMORY_PAIR."""
     idx, A, B, C = [], [], [], []
     off = aoff = 0
     for (i, j), (Ar, Br, Cr) in sorted((memory.pairs if memory is not None else {}).items()):
         n = Ar.shape[0]
-        idx.append([i, j, off, n, aoff])
+        idx.append(MEMORY_PAIR.pack({"i": i, "j": j, "offset": off, "order": n, "a_offset": aoff}))
         A.append(np.asarray(Ar, float).ravel())
         B.append(np.asarray(Br, float).ravel())
         C.append(np.asarray(Cr, float).ravel())
@@ -204,7 +198,7 @@ def memory_arrays(memory) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
     def cat(parts: list) -> np.ndarray:
         return np.ascontiguousarray(np.concatenate(parts)) if parts else np.zeros(0)
 
-    return np.array(idx, dtype=np.int64).reshape(-1, 5), cat(A), cat(B), cat(C)
+    return np.array(idx, dtype=np.int64).reshape(-1, MEMORY_PAIR.size()), cat(A), cat(B), cat(C)
 
 
 _WAVE_ARRAYS: dict[int, tuple] = {}  # id(field) -> (field, arrays): the points of a grid share a field
@@ -223,16 +217,18 @@ def _wave_arrays(field) -> tuple:
 
 
 def _build_wave_arrays(field) -> tuple:
-    """Per-component arrays and one (K, Nh, 9) table of Re H, Im H and drift."""
+    """Per-component arrays and one (K, Nh, WAVE_TABLE.size()) table of Re H, Im H and drift."""
     if field is None:
         z = np.zeros(0)
-        return z, z, z, z, z, z, z, z, np.zeros((0, 1, 9)), 1.0, False
+        return z, z, z, z, z, z, z, z, np.zeros((0, 1, WAVE_TABLE.size())), 1.0, False
     c = field.components
     n_h = len(field.headings)
     dh = 2.0 * np.pi / n_h
     if not np.allclose(field.headings, dh * np.arange(n_h)):
         raise ValueError("the wave field's heading grid must be uniform over [0, 2 pi) from 0")
-    tab = np.concatenate([field.rao_re, field.rao_im, field.drift], axis=0)  # (9, K, Nh)
+    tab = np.zeros((WAVE_TABLE.size(), len(c.omega), n_h))
+    for name, part in (("re", field.rao_re), ("im", field.rao_im), ("drift", field.drift)):
+        tab[WAVE_TABLE.slice(name)] = part  # (3, K, Nh) each
     arr = np.ascontiguousarray
     return (arr(c.omega), arr(c.direction), np.cos(c.direction), np.sin(c.direction), arr(c.amplitude),
             arr(c.phase), arr(c.wavenumber), np.mod(c.direction, 2.0 * np.pi) / dh,
@@ -243,22 +239,20 @@ def build_problem(cfg: Config, field=None, wave_model: str = "none", memory=None
     """The numeric problem of a validated config; ``field`` is the run's wave field (or None),
     ``memory`` its fluid-memory fit (a dpexp.hydro.FluidMemory, or None).
 
-    State x = [eta, nu, b, theta (3 l), delta_hat, fluid-memory states].
+    State x: layout dpexp.layout.STATE (eta, nu, b, delta_hat, theta (3, l), fluid-memory states).
     """
     sim = cfg.sim
     deg = np.array([1.0, 1.0, np.pi / 180])
     ctl, centers, widths = controller_vector(cfg.controller)
-    n_l = len(widths)
     plant = _plant(cfg, field, memory)
-    x0 = np.zeros(10 + 3 * n_l + len(plant.fm_B))
-    x0[0:3] = np.array(sim.eta0) * deg
-    x0[3:6] = np.array(sim.nu0) * deg
+    tail = state_tail(len(widths), len(plant.fm_B))
+    x0 = STATE.pack({"eta": np.array(sim.eta0) * deg, "nu": np.array(sim.nu0) * deg}, **tail)
     if cfg.sea.bias.enabled:
-        x0[6:9] = np.array(cfg.sea.bias.b0) * 1e3
+        STATE.put(x0, "b", np.array(cfg.sea.bias.b0) * 1e3, **tail)
     if not isinstance(cfg.controller, OpenLoopConfig):
-        x0[9:9 + 3 * n_l] = cfg.controller.theta0
+        STATE.put(x0, "theta", np.full(tail["theta"], float(cfg.controller.theta0)), **tail)
     if isinstance(cfg.controller, ProposedConfig):
-        x0[9 + 3 * n_l] = cfg.controller.delta_hat0
+        STATE.put(x0, "delta_hat", cfg.controller.delta_hat0, **tail)
     sens, xf0 = _sensors(cfg, field is not None)
     n_steps = int(round(sim.duration / sim.dt))
     return Problem(plant, sens, ctl, centers, widths, x0, xf0, np.array(sim.eta_d) * deg,

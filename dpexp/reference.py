@@ -16,7 +16,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from dpexp import engine as eng
-from dpexp import loop as lay
 from dpexp.control import open_loop
 from dpexp.control.baseline import baseline
 from dpexp.control.proposed import NNLaw, update
@@ -25,6 +24,7 @@ from dpexp.environment.bias import bias_rhs, noise_gain
 from dpexp.environment.current import crossflow_drag, current_velocity, relative_velocity
 from dpexp.environment.wave_field import mean_drift, newman_drift, wave_frequency_motion
 from dpexp.environment.wind import BLENDERMANN, wind_force, wind_velocity_towards
+from dpexp.layout import ACC, LOG, STATE, THETA_ROWS, state_tail
 from dpexp.problem import filter_chain
 from dpexp.schema import Config, OpenLoopConfig, ProposedConfig
 from dpexp.vessel import Vessel, rotation, vessel_rhs, wrap
@@ -46,6 +46,7 @@ class _Loop:
     eta_d: np.ndarray
     crossflow: tuple | None  # (Lpp, B, T, C_D) when the cross-flow drag is on
     memory: dict  # (i, j) -> (A_r, B_r, C_r) fluid-memory fits, state offsets in the order given
+    tail: dict  # the sizes of STATE's tail fields (theta, memory)
 
 
 def _loop(cfg: Config, memory=None) -> _Loop:
@@ -67,26 +68,27 @@ def _loop(cfg: Config, memory=None) -> _Loop:
     std = np.array(b.std) * 1e3 if b.enabled else np.zeros(3)
     T = np.array(b.T, float)
     tau = open_loop.update(ctl.tau) if isinstance(ctl, OpenLoopConfig) else np.zeros(3)
+    pairs = dict(sorted(memory.pairs.items())) if memory is not None else {}
+    tail = state_tail(0 if law is None else len(law.widths), sum(a.shape[0] for a, _, _ in pairs.values()))
     return _Loop(Vessel(np.array(ship.M, float), np.array(ship.D, float)), law, tau, wind,
                  current_velocity(sea.current.speed, sea.current.direction), T, noise_gain(std, T),
                  np.array(cfg.sim.eta_d) * DEG,
-                 (ship.Lpp, ship.B, ship.T, ship.crossflow_cd) if ship.crossflow else None,
-                 dict(sorted(memory.pairs.items())) if memory is not None else {})
+                 (ship.Lpp, ship.B, ship.T, ship.crossflow_cd) if ship.crossflow else None, pairs, tail)
 
 
 def _rhs(lp: _Loop, x: np.ndarray, eta_law: np.ndarray, w_b: np.ndarray, drift: np.ndarray):
     """Closed-loop x_dot and the logged parts (tau, alpha1_dot, d, bias, drift, wind, current,
     cross-flow)."""
-    eta, nu, b = x[:3], x[3:6], x[6:9]
-    dx = np.zeros_like(x)
+    xs, dx = STATE.unpack(x, **lp.tail), np.zeros_like(x)
+    eta, nu, b = xs["eta"], xs["nu"], xs["b"]
     if lp.law is None:
         tau, a1d = lp.tau_open, np.zeros(3)
     else:
-        n_l = len(lp.law.widths)
-        theta = x[9:9 + 3 * n_l].reshape(3, n_l)
-        tau, theta_dot, delta_dot, a1d = update(lp.law, eta_law.copy(), nu, lp.eta_d, theta, x[9 + 3 * n_l])
-        dx[9:9 + 3 * n_l] = theta_dot.ravel()
-        dx[9 + 3 * n_l] = delta_dot
+        theta = xs["theta"].reshape(THETA_ROWS, -1)
+        tau, theta_dot, delta_dot, a1d = update(lp.law, eta_law.copy(), nu, lp.eta_d, theta,
+                                                xs["delta_hat"][0])
+        STATE.put(dx, "theta", theta_dot, **lp.tail)
+        STATE.put(dx, "delta_hat", delta_dot, **lp.tail)
     speed = lp.wind[0]
     wind = wind_force(nu, eta[2], *lp.wind) if speed != 0.0 else np.zeros(3)
     nu_r = relative_velocity(nu, eta[2], lp.v_c)
@@ -95,36 +97,42 @@ def _rhs(lp: _Loop, x: np.ndarray, eta_law: np.ndarray, w_b: np.ndarray, drift: 
     bias = rotation(eta[2]).T @ b
     d = bias + drift + wind + current + cross
     mu = np.zeros(3)
-    off = 10 + (3 * len(lp.law.widths) if lp.law is not None else 0)
+    mem, dmem, off = xs["memory"], STATE.get(dx, "memory", **lp.tail), 0
     for (i, j), (Ar, Br, Cr) in lp.memory.items():  # mu = sum C x, x_dot = A x + B nu_r,j
         n = Ar.shape[0]
-        xm = x[off:off + n]
+        xm = mem[off:off + n]
         mu[i] += (Cr @ xm)[0]
-        dx[off:off + n] = Ar @ xm + Br[:, 0] * nu_r[j]
+        dmem[off:off + n] = Ar @ xm + Br[:, 0] * nu_r[j]
         off += n
-    dx[:6] = vessel_rhs(0.0, x[:6], tau + d - mu, lp.vessel)
-    dx[6:9] = bias_rhs(b, w_b, lp.T_b, lp.E_b)
+    eta_dot, nu_dot = np.split(vessel_rhs(0.0, np.concatenate([eta, nu]), tau + d - mu, lp.vessel), 2)
+    STATE.put(dx, "eta", eta_dot)
+    STATE.put(dx, "nu", nu_dot)
+    STATE.put(dx, "b", bias_rhs(b, w_b, lp.T_b, lp.E_b))
     return dx, (tau, a1d, d, bias, drift, wind, current, cross)
 
 
-def _log(row: np.ndarray, x, meas, eta_c, wf, parts, n_l: int) -> None:
+def _log(row: np.ndarray, x, meas, eta_c, wf, parts, tail: dict) -> None:
+    """One log row (columns LOG by signal name)."""
     tau, a1d, d, bias, drift, wind, current, cross = parts
-    for col, v in ((lay.L_ETA, x[:3]), (lay.L_NU, x[3:6]), (lay.L_MEAS, meas), (lay.L_ETAC, eta_c),
-                   (lay.L_NUC, x[3:6]), (lay.L_A1D, a1d), (lay.L_TAU, tau), (lay.L_DIST, d),
-                   (lay.L_BIAS, bias), (lay.L_DRIFT, drift), (lay.L_WIND, wind), (lay.L_CUR, current),
-                   (lay.L_XFLOW, cross), (lay.L_WF, wf)):
-        row[col:col + 3] = v
-    row[lay.L_DELTA] = x[9 + 3 * n_l]
+    xs = STATE.unpack(x, **tail)
+    signals = {"eta": xs["eta"], "nu": xs["nu"], "eta_measured": meas, "controller/eta": eta_c,
+               "controller/nu": xs["nu"], "controller/alpha1_dot": a1d, "tau": tau, "disturbance": d,
+               "disturbance_parts/bias": bias, "disturbance_parts/drift": drift,
+               "disturbance_parts/wind": wind, "disturbance_parts/current": current,
+               "disturbance_parts/crossflow": cross, "eta_wf": wf, "controller/delta_hat": xs["delta_hat"]}
+    row[:] = LOG.pack(signals, complete=True)
 
 
 def _accumulate(acc, x, tau, eta_d, band, t, dt) -> None:
-    e = x[:3] - eta_d
+    """The metric accumulators (layout ACC) over one step."""
+    e = STATE.get(x, "eta") - eta_d
     e[2] = wrap(e[2])
-    acc[lay.A_ABS:lay.A_ABS + 3] += np.abs(e) * dt
-    acc[lay.A_ENERGY:lay.A_ENERGY + 3] += tau * tau * dt
+    a = ACC.unpack(acc)
+    a["abs_error"] += np.abs(e) * dt
+    a["energy"] += tau * tau * dt
     if np.any(np.abs(e) > band):
-        acc[lay.A_T_OUT] = t + dt
-        acc[lay.A_ABS_OUT:lay.A_ABS_OUT + 3] = acc[lay.A_ABS:lay.A_ABS + 3]
+        a["t_out"][:] = t + dt
+        a["abs_error_out"][:] = a["abs_error"]
 
 
 def integrate_reference(cfg: Config, field=None, memory=None) -> eng.Trajectory:
@@ -140,10 +148,11 @@ def integrate_reference(cfg: Config, field=None, memory=None) -> eng.Trajectory:
     std = np.array(sen.noise_std, float) * DEG
     wave_on = bool(sen.wave_motion and field is not None)
     sampled = bool(len(Bd) > 0 or np.any(std > 0) or wave_on)
-    xf = [np.linalg.solve(np.eye(len(Bd)) - Ad, Bd * u) for u in prob.x0[:3]] if len(Bd) else []
+    xf = [np.linalg.solve(np.eye(len(Bd)) - Ad, Bd * u) for u in STATE.get(prob.x0, "eta")] if len(Bd) else []
     n_log = n_steps // every + 1
-    log, theta = np.full((n_log, lay.L_SIZE), np.nan), np.full((n_log, 3, len(prob.widths)), np.nan)
-    x, acc = prob.x0.copy(), np.zeros(lay.A_SIZE)
+    log = np.full((n_log, LOG.size()), np.nan)
+    theta = np.full((n_log, THETA_ROWS, len(prob.widths)), np.nan)
+    x, acc = prob.x0.copy(), ACC.zeros()
     rng_s, rng_b, _ = eng.noise_streams(cfg.sim.seed)
     status, done = "ok", n_steps
     noise_s = noise_b = np.zeros((0, 3))
@@ -154,10 +163,12 @@ def integrate_reference(cfg: Config, field=None, memory=None) -> eng.Trajectory:
         j, t = k % eng.BLOCK if k < n_steps else eng.BLOCK, k * dt
         sample = j < noise_s.shape[0] and k < n_steps
         wf = drift = np.zeros(3)
+        eta = STATE.get(x, "eta")
         if field is not None:
-            wf = wave_frequency_motion(field, t, x[:3])
-            drift = newman_drift(field, t, x[2], x[0], x[1]) if field.newman else mean_drift(field, x[2])
-        meas = x[:3] + float(wave_on) * wf + (std * noise_s[j] if sample else 0.0)
+            wf = wave_frequency_motion(field, t, eta)
+            drift = (newman_drift(field, t, eta[2], eta[0], eta[1]) if field.newman
+                     else mean_drift(field, eta[2]))
+        meas = eta + float(wave_on) * wf + (std * noise_s[j] if sample else 0.0)
         w_b = noise_b[j] / np.sqrt(dt) if sample else np.zeros(3)
         eta_c = meas.copy()
         if sampled:
@@ -165,11 +176,11 @@ def integrate_reference(cfg: Config, field=None, memory=None) -> eng.Trajectory:
                 eta_c[i] = Dd * meas[i] + (Cd @ xf[i] if len(Bd) else 0.0)
                 if len(Bd):
                     xf[i] = Ad @ xf[i] + Bd * meas[i]
-        held = (lambda xs, e=eta_c: e) if sampled else (lambda xs: xs[:3])
+        held = (lambda xs, e=eta_c: e) if sampled else (lambda xs: STATE.get(xs, "eta").copy())
         k1, parts = _rhs(lp, x, held(x), w_b, drift)
         if k % every == 0:
-            _log(log[k // every], x, meas, held(x), wf, parts, len(prob.widths))
-            theta[k // every] = x[9:9 + 3 * len(prob.widths)].reshape(3, -1)
+            _log(log[k // every], x, meas, held(x), wf, parts, lp.tail)
+            theta[k // every] = STATE.get(x, "theta", **lp.tail).reshape(THETA_ROWS, -1)
         if k == n_steps:
             break
         _accumulate(acc, x, parts[0], prob.eta_d, prob.band, t, dt)
@@ -180,8 +191,9 @@ def integrate_reference(cfg: Config, field=None, memory=None) -> eng.Trajectory:
         xs = x + dt * k3
         k4 = _rhs(lp, xs, held(xs), w_b, drift)[0]
         x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        if not (np.all(np.isfinite(x)) and max(abs(x[0]), abs(x[1])) <= prob.max_pos
-                and np.abs(x[3:6]).max() <= prob.max_vel):
+        eta, nu = STATE.get(x, "eta"), STATE.get(x, "nu")
+        if not (np.all(np.isfinite(x)) and max(abs(eta[0]), abs(eta[1])) <= prob.max_pos
+                and np.abs(nu).max() <= prob.max_vel):
             status, done = "diverged", k + 1
             break
     rows = min((done - 1) // every + 1, n_log) if status != "ok" else n_log

@@ -12,7 +12,7 @@ import numpy as np
 from omegaconf import DictConfig
 
 from dpexp import engine as eng
-from dpexp import loop as lp
+from dpexp.layout import LOG, STATE, THETA_ROWS
 from dpexp.metrics import UNITS as METRIC_UNITS
 from dpexp.metrics import compute_metrics
 from dpexp.problem import Problem, build_problem
@@ -31,14 +31,7 @@ UNITS = {
     "eta_wf": "m, m, rad", "waves/omega": "rad/s", "waves/direction": "rad", "waves/amplitude": "m",
     "waves/phase": "rad",
 }
-_COLUMNS = {
-    "eta": lp.L_ETA, "nu": lp.L_NU, "eta_measured": lp.L_MEAS, "controller/eta": lp.L_ETAC,
-    "controller/nu": lp.L_NUC, "controller/alpha1_dot": lp.L_A1D, "tau": lp.L_TAU,
-    "disturbance": lp.L_DIST,
-    "disturbance_parts/bias": lp.L_BIAS, "disturbance_parts/drift": lp.L_DRIFT,
-    "disturbance_parts/wind": lp.L_WIND, "disturbance_parts/current": lp.L_CUR,
-    "disturbance_parts/crossflow": lp.L_XFLOW, "eta_wf": lp.L_WF,
-}
+_COLUMNS = {name: LOG.slice(name) for name in LOG.names}  # the engine's log columns, by signal name
 
 
 def wave_field(cfg: Config):
@@ -134,17 +127,17 @@ def _signals(cfg: Config, prob: Problem, traj: eng.Trajectory) -> dict[str, np.n
     """The logged signals by HDF5 name; parts the run does not model are left out."""
     absent = {"disturbance_parts/bias": not cfg.sea.bias.enabled,
               "disturbance_parts/drift": prob.waves is None, "eta_wf": prob.waves is None,
-              "disturbance_parts/crossflow": not cfg.ship.crossflow}
+              "disturbance_parts/crossflow": not cfg.ship.crossflow,
+              "controller/delta_hat": not isinstance(cfg.controller, ProposedConfig)}
     sig = {"time": traj.time}
-    for name, col in _COLUMNS.items():
+    for name, cols in _COLUMNS.items():
         if not absent.get(name, False):
-            sig[name] = np.ascontiguousarray(traj.log[:, col:col + 3])
+            data = traj.log[:, cols]
+            sig[name] = np.ascontiguousarray(data[:, 0] if data.shape[1] == 1 else data)
     if not isinstance(cfg.controller, OpenLoopConfig):
         sig["controller/theta"] = traj.theta
         sig["controller/rbf_centers"] = prob.centers
         sig["controller/rbf_widths"] = prob.widths
-    if isinstance(cfg.controller, ProposedConfig):
-        sig["controller/delta_hat"] = traj.log[:, lp.L_DELTA].copy()
     if prob.waves is not None:
         c = prob.waves.components
         for name in ("omega", "direction", "amplitude", "phase"):
@@ -197,8 +190,9 @@ def finish(cfg: Config, prob: Problem, traj: eng.Trajectory, resolved: str = "",
            overrides: list[str] | None = None) -> RunResult:
     """Signals, metrics and provenance of an integrated problem."""
     n_l = prob.widths.shape[0]
-    theta = traj.x[9:9 + 3 * n_l].reshape(3, n_l) if n_l else None
-    delta = float(traj.x[9 + 3 * n_l]) if isinstance(cfg.controller, ProposedConfig) else None
+    final = STATE.unpack(traj.x, theta=THETA_ROWS * n_l)  # the memory states fill the rest
+    theta = final["theta"].reshape(THETA_ROWS, n_l) if n_l else None
+    delta = float(final["delta_hat"][0]) if isinstance(cfg.controller, ProposedConfig) else None
     metrics = compute_metrics(traj.acc, traj.steps, prob.dt, theta, delta, traj.status)
     attrs = {"wave_model": prob.wave_model, "controller": cfg.controller.name, "ship": cfg.ship.name,
              "sea": cfg.sea.name, "sensors": cfg.sensors.name, "steps": str(traj.steps),

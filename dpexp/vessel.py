@@ -52,6 +52,7 @@ def vessel_rhs(t: float, x: np.ndarray, u: np.ndarray, params: Vessel) -> np.nda
     params : Vessel
         M and D.
     """
-    eta_dot = rotation(x[2]) @ x[3:6]
-    nu_dot = np.linalg.solve(params.M, u - params.D @ x[3:6])
+    eta, nu = np.split(np.asarray(x, dtype=float), 2)
+    eta_dot = rotation(eta[2]) @ nu
+    nu_dot = np.linalg.solve(params.M, u - params.D @ nu)
     return np.concatenate([eta_dot, nu_dot])

@@ -7,7 +7,8 @@ from hypothesis import strategies as st
 from dpexp.api import compose
 from dpexp.control.proposed import NNLaw, backstep, update
 from dpexp.control.rbf import rbf_centers
-from dpexp.kernels import W_A1D, W_BETA, W_TAU, law
+from dpexp.kernels import law
+from dpexp.layout import CONTROL, SCRATCH, STATE, state_tail
 from dpexp.problem import controller_vector
 from dpexp.validation import validate
 
@@ -27,11 +28,12 @@ def paper_law(robust=True):
 def compiled(name, eta, nu, theta, delta):
     cfg = validate(compose([f"controller={name}"]))
     ctl, centers, widths = controller_vector(cfg.controller)
-    n_l = len(widths)
-    x = np.concatenate([eta, nu, np.zeros(3), theta.ravel(), [delta]])
-    dx, w = np.zeros_like(x), np.zeros(W_BETA + n_l)
+    tail = state_tail(len(widths), 0)
+    x = STATE.pack({"eta": eta, "nu": nu, "theta": theta, "delta_hat": delta}, **tail)
+    dx, w = np.zeros_like(x), SCRATCH.zeros(beta=len(widths))
     law(ctl, centers, 1.0 / widths**2, eta, np.cos(eta[2]), np.sin(eta[2]), x, dx, np.zeros(3), w)
-    return w[W_TAU:W_TAU + 3], dx[9:9 + 3 * n_l].reshape(3, n_l), dx[-1], w[W_A1D:W_A1D + 3]
+    return (SCRATCH.get(w, "tau"), STATE.get(dx, "theta", **tail).reshape(theta.shape),
+            STATE.get(dx, "delta_hat")[0], SCRATCH.get(w, "alpha1_dot"))
 
 
 def test_proposed_law_equals_a_hand_evaluation():
@@ -112,30 +114,30 @@ def test_dead_zone_freezes_theta_only_inside_the_zone():
 @given(st.lists(st.floats(-30, 30), min_size=6, max_size=6))
 def test_factorised_and_generic_rbf_match_numpy(s):
     """kernels.rbf: the factorised path (linspace centres, one width) and the generic sum against
-    control.rbf.rbf (Hu et al. 2019, eq. 19), and the guard that falls back for huge arguments."""
+    control.rbf.rbf (Hu et al. 2019, eq. 6), and the guard that falls back for huge arguments."""
     from dpexp.control.rbf import rbf as rbf_np
-    from dpexp.kernels import R_FAST, rbf
+    from dpexp.kernels import rbf
 
     ctl, centers, widths = controller_vector(validate(compose([])).controller)
-    assert ctl[R_FAST] == 1.0
+    assert CONTROL.get(ctl, "rbf_fast")[0] == 1.0
     s = np.array(s)
     expected = rbf_np(s, centers, widths)
     for fast in (1.0, 0.0):
         c = ctl.copy()
-        c[R_FAST] = fast
-        w = np.zeros(W_BETA + len(widths))
+        CONTROL.put(c, "rbf_fast", fast)
+        w = SCRATCH.zeros(beta=len(widths))
         rbf(c, centers, 1.0 / widths**2, *s, w)
-        np.testing.assert_allclose(w[W_BETA:], expected, rtol=1e-11, atol=1e-300)
+        np.testing.assert_allclose(SCRATCH.get(w, "beta", beta=len(widths)), expected, rtol=1e-11,
+                                   atol=1e-300)
 
 
 def test_rbf_layout_detection():
     """Non-linspace centres or unequal widths use the generic path."""
-    from dpexp.kernels import R_FAST
-    from dpexp.problem import rbf_vector
+    from dpexp.problem import rbf_fields
 
     centers = rbf_centers([-1] * 6, [1] * 6, 5)
-    assert rbf_vector(centers, np.full(5, 2.0))[R_FAST - 22] == 1.0
-    assert rbf_vector(centers, np.array([2.0, 2, 2, 2, 3]))[R_FAST - 22] == 0.0
+    assert rbf_fields(centers, np.full(5, 2.0))["rbf_fast"] == 1.0
+    assert rbf_fields(centers, np.array([2.0, 2, 2, 2, 3]))["rbf_fast"] == 0.0
     bent = centers.copy()
     bent[2, 0] += 0.1
-    assert rbf_vector(bent, np.full(5, 2.0))[R_FAST - 22] == 0.0
+    assert rbf_fields(bent, np.full(5, 2.0))["rbf_fast"] == 0.0

@@ -127,7 +127,7 @@ def test_compiled_loop_cache_is_keyed_on_every_kernel_source():
 
     assert loop.CACHE_KEYED
     names = sorted(Path(m.__file__).name for m in loop.KERNEL_MODULES)
-    assert names == ["borrow.py", "kernels.py", "kernels_waves.py", "loop.py"]
+    assert names == ["borrow.py", "kernels.py", "kernels_waves.py", "layout.py", "loop.py"]
     digest = hashlib.sha256(b"".join(Path(m.__file__).read_bytes() for m in loop.KERNEL_MODULES)).hexdigest()
     assert loop.run_block._cache._cache_file._source_stamp == digest
 

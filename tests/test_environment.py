@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 
 from dpexp import compose, simulate
 from dpexp.environment.wind import BLENDERMANN, wind_force
-from dpexp.kernels import P_VC, P_WIND, W_PARTS, environment_loads
+from dpexp.kernels import environment_loads
+from dpexp.layout import PLANT, SCRATCH, STATE
 from dpexp.problem import build_problem
 from dpexp.validation import validate
 
@@ -50,14 +51,16 @@ def test_compiled_wind_equals_the_numpy_model(supply, psi, u, v, direction, spee
     areas, prob = supply
     pp = prob.plant.pp.copy()
     beta = np.deg2rad(direction)
-    pp[P_WIND], pp[P_WIND + 1], pp[P_WIND + 10], pp[P_WIND + 11] = speed, beta, np.cos(beta), np.sin(beta)
+    for name, value in (("wind_speed", speed), ("wind_cos", np.cos(beta)), ("wind_sin", np.sin(beta))):
+        PLANT.put(pp, name, value)
     x = np.zeros(prob.x0.shape)
-    x[2], x[3], x[4] = psi, u, v
-    w = np.zeros(64)
+    STATE.put(x, "eta", [0.0, 0.0, psi])
+    STATE.put(x, "nu", [u, v, 0.0])
+    w = SCRATCH.zeros(beta=0)
     environment_loads(pp, x, np.cos(psi), np.sin(psi), np.zeros(3), w)
-    ref = wind_force(x[3:6], psi, speed, beta, BLENDERMANN[areas.vessel_type], areas.AF, areas.AL,
-                     areas.sL, areas.Loa)
-    np.testing.assert_allclose(w[W_PARTS + 6:W_PARTS + 9], ref, rtol=1e-9, atol=1e-9)
+    ref = wind_force(STATE.get(x, "nu"), psi, speed, beta, BLENDERMANN[areas.vessel_type], areas.AF,
+                     areas.AL, areas.sL, areas.Loa)
+    np.testing.assert_allclose(SCRATCH.get(w, "wind"), ref, rtol=1e-9, atol=1e-9)
 
 
 def test_wind_is_port_starboard_symmetric():
@@ -111,12 +114,13 @@ def test_compiled_crossflow_equals_the_numpy_model(u, v, r, psi):
     cfg = _CROSSFLOW[0]
     prob = _CROSSFLOW[1]
     x = np.zeros(prob.x0.shape)
-    x[2:6] = psi, u, v, r
-    w = np.zeros(64)
+    STATE.put(x, "eta", [0.0, 0.0, psi])
+    STATE.put(x, "nu", [u, v, r])
+    w = SCRATCH.zeros(beta=0)
     environment_loads(prob.plant.pp, x, np.cos(psi), np.sin(psi), np.zeros(3), w)
-    nu_r = relative_velocity(x[3:6], psi, prob.plant.pp[P_VC:P_VC + 2])
+    nu_r = relative_velocity(STATE.get(x, "nu"), psi, PLANT.get(prob.plant.pp, "v_c"))
     ref = crossflow_drag(nu_r, cfg.ship.Lpp, cfg.ship.B, cfg.ship.T, cfg.ship.crossflow_cd)
-    np.testing.assert_allclose(w[W_PARTS + 12:W_PARTS + 15], ref, rtol=1e-10, atol=1e-8)
+    np.testing.assert_allclose(SCRATCH.get(w, "crossflow"), ref, rtol=1e-10, atol=1e-8)
 
 
 _cf = validate(compose(["ship.crossflow=true"]))

@@ -337,7 +337,8 @@ def test_compiled_wave_step_matches_direct_interpolation_along_a_wandering_headi
 
     from dpexp import compose
     from dpexp.engine import workspace
-    from dpexp.kernels_waves import SC_SIZE, wave_init, wave_step
+    from dpexp.kernels_waves import wave_init, wave_step
+    from dpexp.layout import STATE, WAVE_SC, WAVE_SUMS
     from dpexp.problem import build_problem
     from dpexp.runner import wave_field
     from dpexp.validation import validate
@@ -347,21 +348,22 @@ def test_compiled_wave_step_matches_direct_interpolation_along_a_wandering_headi
     prob = build_problem(cfg, field, "test")
     pl, dt = prob.plant, 0.05
     _, ws, wz = workspace(prob)
-    sc, out, wf, drift = np.zeros(SC_SIZE), np.zeros(11), np.zeros(3), np.zeros(3)
+    sc, out, wf, drift = WAVE_SC.zeros(), WAVE_SUMS.zeros(), np.zeros(3), np.zeros(3)
     rng = np.random.default_rng(3)
     steps = 1500
     psi = np.cumsum(rng.normal(0.0, 2e-4, steps)) + np.radians(3.0) * np.sin(np.linspace(0, 6, steps))
     psi[700:] += np.radians(40.0)  # a jump of many grid cells
     psi[1100:] -= np.radians(45.0)  # back, then through 0 (wrap)
-    x = np.zeros(3)
-    x[2] = psi[0]
+    x = STATE.zeros(theta=0, memory=0)
+    eta = STATE.get(x, "eta")  # a view: the kernels read the ship's position from the state
+    eta[2] = psi[0]
     wave_init(pl, x, 0.0, dt, ws, wz, sc)
     for k in range(steps):
-        x[0], x[1], x[2] = 0.3 * np.sin(0.01 * k), -0.2 + 1e-4 * k, psi[k]
-        wave_step(pl.w_tab, pl.w_pos, pl.w_amp, pl.w_dh, pl.w_newman, x, np.cos(x[2]), np.sin(x[2]), ws, wz,
-                  sc, out, wf, drift)
+        eta[:] = 0.3 * np.sin(0.01 * k), -0.2 + 1e-4 * k, psi[k]
+        wave_step(pl.w_tab, pl.w_pos, pl.w_amp, pl.w_dh, pl.w_newman, x, np.cos(eta[2]), np.sin(eta[2]), ws,
+                  wz, sc, out, wf, drift)
         t = k * dt
-        want_wf = wave_frequency_motion(field, t, x)
-        want_d = newman_drift(field, t, x[2], x[0], x[1]) if newman else mean_drift(field, x[2])
+        want_wf = wave_frequency_motion(field, t, eta)
+        want_d = newman_drift(field, t, eta[2], eta[0], eta[1]) if newman else mean_drift(field, eta[2])
         np.testing.assert_allclose(wf, want_wf, rtol=1e-9, atol=1e-12 * np.abs(want_wf).max())
         np.testing.assert_allclose(drift, want_d, rtol=1e-9, atol=1e-9 * np.abs(want_d).max())

@@ -1,0 +1,242 @@
+"""Declared layouts: every packed vector of the compiled loop, declared once by named fields in order.
+
+A :class:`Layout` gives each field's offset (a plain int), slice and size, the vector's total size, and
+named pack/unpack helpers for numpy. The packers (dpexp.problem), the kernels (dpexp.kernels,
+dpexp.kernels_waves, dpexp.loop), the numpy reference, the logger (dpexp.runner) and the metrics use
+these names; no module keeps an offset of its own. A kernel module turns the fields it reads into
+module-level ints, ``P_MINV = PLANT.offset("Minv")``: numba freezes module globals as compile-time
+constants, so a named offset costs nothing in the loop.
+
+Tail fields. Fields whose size depends on the run (the NN weights theta, the fluid-memory states, the
+RBF factors K_j, the basis outputs beta_j) are declared as a layout's ``tail``: they follow every fixed
+field, in the order declared, and their sizes are given by keyword wherever a size or a later tail's
+offset is asked for (``STATE.size(theta=3 * l, memory=n)``). The first tail field's offset is fixed
+(a compile-time constant like any other); a kernel reaches a later one from it and the sizes before it,
+as ``X_THETA + THETA_ROWS * l`` for the memory states.
+
+This module imports numpy only: the config layer (dpexp.budget) reads sizes without loading numba.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+
+class Layout:
+    """A packed vector (or the rows of a 2-D array) declared by ``(name, size)`` fields in order.
+
+    Parameters
+    ----------
+    *fields : (str, int)
+        The fixed fields, in order, each of a positive size; offsets follow without gaps.
+    tail : tuple of str
+        Names of the run-sized fields after them (sizes given by keyword where needed).
+    """
+
+    def __init__(self, *fields: tuple[str, int], tail: tuple[str, ...] = ()):
+        names = [name for name, _ in fields] + list(tail)
+        if len(set(names)) != len(names):
+            raise ValueError(f"duplicate field names in {names}")
+        self._offset: dict[str, int] = {}
+        self._width: dict[str, int] = {}
+        off = 0
+        for name, size in fields:
+            if not (isinstance(size, int) and size > 0):
+                raise ValueError(f"field {name!r}: size must be a positive int, got {size!r}")
+            self._offset[name], self._width[name] = off, size
+            off += size
+        self.fixed = off  # size of the fixed part: the first tail field's offset
+        self.tail = tuple(tail)
+        self.names = tuple(names)
+
+    def __repr__(self) -> str:
+        parts = [f"{n}[{self._offset[n]}:{self._offset[n] + self._width[n]}]" for n in self._width]
+        return f"Layout({', '.join(parts + [f'{t}[...]' for t in self.tail])})"
+
+    def _tail_sizes(self, sizes: Mapping[str, int], upto: str | None = None) -> dict[str, int]:
+        unknown = set(sizes) - set(self.tail)
+        if unknown:
+            raise KeyError(f"not tail fields of {self!r}: {sorted(unknown)}")
+        out = {}
+        for name in self.tail:
+            if name == upto:
+                break
+            if name not in sizes:
+                raise TypeError(f"the size of tail field {name!r} is needed (keyword {name}=...)")
+            out[name] = int(sizes[name])
+            if out[name] < 0:
+                raise ValueError(f"tail field {name!r}: negative size {out[name]}")
+        return out
+
+    def offset(self, name: str, **tail: int) -> int:
+        """Offset of field ``name`` (a later tail field needs the sizes of the tail fields before it)."""
+        if name in self._offset:
+            return self._offset[name]
+        if name not in self.tail:
+            raise KeyError(f"no field {name!r} in {self!r}")
+        return self.fixed + sum(self._tail_sizes(tail, upto=name).values())
+
+    def offsets(self, *names: str) -> tuple[int, ...]:
+        """The offsets of fixed or first-tail fields ``names``, in order (for a kernel's constants)."""
+        return tuple(self.offset(name) for name in names)
+
+    def width(self, name: str, **tail: int) -> int:
+        """Size of field ``name`` (a tail field's is its keyword)."""
+        if name in self._width:
+            return self._width[name]
+        if name not in self.tail:
+            raise KeyError(f"no field {name!r} in {self!r}")
+        if name not in tail:
+            raise TypeError(f"the size of tail field {name!r} is needed (keyword {name}=...)")
+        return int(tail[name])
+
+    def slice(self, name: str, **tail: int) -> slice:
+        """The field's slice of the vector."""
+        start = self.offset(name, **tail)
+        return slice(start, start + self.width(name, **tail))
+
+    def size(self, **tail: int) -> int:
+        """Total size: the fixed fields plus every tail field's size (keywords)."""
+        return self.fixed + sum(self._tail_sizes(tail).values())
+
+    def fields(self, **tail: int) -> list[tuple[str, int, int]]:
+        """(name, offset, size) of every field in order (tail sizes by keyword)."""
+        return [(n, self.offset(n, **tail), self.width(n, **tail)) for n in self.names]
+
+    def zeros(self, **tail: int) -> np.ndarray:
+        """A zero vector of this layout."""
+        return np.zeros(self.size(**tail))
+
+    def pack(self, values: Mapping[str, object], complete: bool = False, **tail: int) -> np.ndarray:
+        """A new vector with ``values`` (name -> scalar or array of the field's size) set, zeros elsewhere;
+        with ``complete`` every field must be given."""
+        missing = [n for n in self.names if n not in values]
+        if complete and missing:
+            raise ValueError(f"fields not given: {missing}")
+        vec = self.zeros(**tail)
+        for name, value in values.items():
+            self.put(vec, name, value, **tail)
+        return vec
+
+    def put(self, vec: np.ndarray, name: str, value: object, **tail: int) -> None:
+        """Write ``value`` (flattened; size checked) into field ``name`` of ``vec``."""
+        flat = np.ravel(np.asarray(value, dtype=float))
+        width = self.width(name, **tail)
+        if flat.size != width:
+            raise ValueError(f"field {name!r} holds {width} values, got {flat.size}")
+        vec[self.slice(name, **tail)] = flat
+
+    def get(self, vec: np.ndarray, name: str, **tail: int) -> np.ndarray:
+        """Field ``name`` of ``vec`` (a view; along the first axis for a 2-D array)."""
+        return vec[self.slice(name, **tail)]
+
+    def unpack(self, vec: np.ndarray, **tail: int) -> dict[str, np.ndarray]:
+        """Every field of ``vec`` by name (views). One unknown tail size is inferred from the length."""
+        missing = [t for t in self.tail if t not in tail]
+        if len(missing) == 1:
+            tail = {**tail, missing[0]: len(vec) - self.size(**{**tail, missing[0]: 0})}
+        if len(vec) != self.size(**tail):
+            raise ValueError(f"vector of {len(vec)} entries for a layout of {self.size(**tail)}")
+        return {name: self.get(vec, name, **tail) for name in self.names}
+
+
+def rows(*names: str) -> Layout:
+    """A layout of single rows (the rows of a 2-D workspace), in order."""
+    return Layout(*((name, 1) for name in names))
+
+
+# The flat plant vector ``pp`` (dpexp.problem.plant_vector): M^-1 and D row-major, the earth-fixed
+# current, the wind (speed, cos and sin of the direction it blows towards, Blendermann's areas and
+# coefficients), the air density, the bias's 1/T_b and E_b, the cross-flow drag (on 1 / off 0, hull,
+# Hoerner's C_D). Kernels take this one array, not a tuple of arrays: a tuple argument is copied and
+# reference-counted member by member.
+PLANT = Layout(
+    ("Minv", 9), ("D", 9), ("v_c", 2),
+    ("wind_speed", 1), ("wind_cos", 1), ("wind_sin", 1), ("AF", 1), ("AL", 1), ("sL", 1), ("Loa", 1),
+    ("CDt", 1), ("CDl_bow", 1), ("CDl_stern", 1), ("wind_delta", 1), ("rho_air", 1),
+    ("Tb_inv", 3), ("E_b", 3),
+    ("crossflow", 1), ("Lpp", 1), ("B", 1), ("T", 1), ("crossflow_cd", 1),
+)
+
+# The controller vector ``ctl`` (dpexp.problem.controller_vector): the law's kind and parameters, then
+# the data of the factorised RBF network (kernels.rbf): a flag (1: centres on a per-dimension linspace
+# with one width), the lower corner, the step, 1/h^2, the largest |log K_j|, then K_j (l entries).
+CONTROL = Layout(
+    ("law", 1), ("K1", 3), ("K2", 3), ("Gamma", 3), ("sigma", 3), ("dead_zone", 3),
+    ("rho", 1), ("gamma1", 1), ("gamma2", 1), ("tau", 3),
+    ("rbf_fast", 1), ("rbf_low", 6), ("rbf_step", 6), ("rbf_ih2", 1), ("rbf_lkmax", 1),
+    tail=("rbf_K",),
+)
+
+# The closed-loop state x (dpexp.problem.build_problem): eta, nu, the earth-fixed bias b, the robust
+# estimate delta_hat, then the NN weights theta (THETA_ROWS x l, row-major) and the fluid-memory states.
+STATE = Layout(("eta", 3), ("nu", 3), ("b", 3), ("delta_hat", 1), tail=("theta", "memory"))
+THETA_ROWS = 3  # one row of weights per DOF (surge, sway, yaw)
+
+
+def state_tail(n_l: int, n_memory: int) -> dict[str, int]:
+    """The tail sizes of STATE for l nodes and ``n_memory`` fluid-memory states."""
+    return {"theta": THETA_ROWS * n_l, "memory": n_memory}
+
+
+# The scratch vector ``w`` of one right-hand side: tau, alpha1_dot, d, the force sum, the parts of d
+# (bias, drift, wind, current, cross-flow), then beta_j (l entries). Offsets, not views: views cost
+# reference counting.
+SCRATCH = Layout(("tau", 3), ("alpha1_dot", 3), ("d", 3), ("force", 3), ("bias", 3), ("drift", 3),
+                 ("wind", 3), ("current", 3), ("crossflow", 3), tail=("beta",))
+
+# The metric accumulators (every RK4 step): integral of |e|, its value at the last time outside the
+# band, integral of tau^2, and that time.
+ACC = Layout(("abs_error", 3), ("abs_error_out", 3), ("energy", 3), ("t_out", 1))
+
+# The per-sample log (theta is logged apart, as (3, l) per sample): fields are the run file's signal
+# names (dpexp.runner.UNITS gives their units).
+LOG = Layout(
+    ("eta", 3), ("nu", 3), ("eta_measured", 3), ("controller/eta", 3), ("controller/nu", 3),
+    ("controller/alpha1_dot", 3), ("tau", 3), ("disturbance", 3), ("disturbance_parts/bias", 3),
+    ("disturbance_parts/drift", 3), ("disturbance_parts/wind", 3), ("disturbance_parts/current", 3),
+    ("disturbance_parts/crossflow", 3), ("eta_wf", 3), ("controller/delta_hat", 1),
+)
+
+# cos, sin of a heading and the heading itself (the step's psi for the stage trigonometry; the held
+# eta_c's for the law).
+HEADING = Layout(("cos", 1), ("sin", 1), ("psi", 1))
+
+# Rows of the per-run workspace (dpexp.engine.workspace): the RK4 slopes and stage, the scratch w, the
+# held eta_c, measurement, wave motion, drift and bias noise, cos and sin of eta_c, the wave sums, the
+# filter's next state, the wave scalars, and the step's HEADING.
+WORK = rows("k1", "k2", "k3", "k4", "stage", "scratch", "eta_c", "meas", "eta_wf", "drift", "w_b",
+            "heading_c", "wave_sums", "filter_new", "wave_sc", "heading0")
+
+# Columns of the wave table (K, Nh, ·) per component and heading: Re H, Im H (surge, sway, yaw), then the
+# mean drift coefficients.
+WAVE_TABLE = Layout(("re", 3), ("im", 3), ("drift", 3))
+
+# Rows of the wave state ``ws`` (WAVE_ROWS, K): the per-step rotation exp(j w_k dt), k_k cos Psi_k and
+# k_k sin Psi_k; a_k H (Re, Im) relative to the reference heading and their slopes per grid step; Newman's
+# coefficients D_k / a_k and their slopes; each component's window [lo, hi] of the shift; its mean drift
+# and slope.
+WAVE_ROWS = Layout(("rot_re", 1), ("rot_im", 1), ("k_cos", 1), ("k_sin", 1), ("A_re", 3), ("A_im", 3),
+                   ("S_re", 3), ("S_im", 3), ("newman", 3), ("newman_slope", 3), ("lo", 1), ("hi", 1),
+                   ("drift", 3), ("drift_slope", 3))
+
+# The wave scalars ``sc``: the reference shift, the common window [lo, hi], the ship's last x, y, the
+# summed mean drift relative to the reference and the sum of its slopes.
+WAVE_SC = Layout(("ref", 1), ("lo", 1), ("hi", 1), ("x", 1), ("y", 1), ("drift", 3), ("drift_slope", 3))
+
+# The phasors ``wz`` (2, K): exp(j theta_k) as rows Re, Im.
+PHASORS = rows("re", "im")
+
+# The wave sums of one step: the motion (3), Re, Im of sum_j zeta_j D_j e^{j theta_j} per DOF (surge Re,
+# surge Im, sway Re, ...), Re, Im of sum_k zeta_k e^{j theta_k} (Newman 1974).
+WAVE_SUMS = Layout(("motion", 3), ("newman_dz", 6), ("newman_z", 2))
+
+# Columns of the fluid-memory index (P, ·) (dpexp.problem.memory_arrays): DOF i of the force, DOF j of
+# the velocity, the pair's offset among the memory states, its order n, the offset of its A in fm_A.
+MEMORY_PAIR = Layout(("i", 1), ("j", 1), ("offset", 1), ("order", 1), ("a_offset", 1))
+
+LAYOUTS = {"PLANT": PLANT, "CONTROL": CONTROL, "STATE": STATE, "SCRATCH": SCRATCH, "ACC": ACC, "LOG": LOG,
+           "HEADING": HEADING, "WORK": WORK, "WAVE_TABLE": WAVE_TABLE, "WAVE_ROWS": WAVE_ROWS,
+           "WAVE_SC": WAVE_SC, "PHASORS": PHASORS, "WAVE_SUMS": WAVE_SUMS, "MEMORY_PAIR": MEMORY_PAIR}
