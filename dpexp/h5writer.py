@@ -26,7 +26,7 @@ class Writer:
     but keeps its id, and closing that id again (at the latest in HDF5's exit handler) crashes the
     process. So raw data go straight to the file in each write call (no sieve buffer, no chunk
     cache), the file is flushed before it is closed, and once any call has failed, HDF5's file
-    descriptor is pointed at an in-memory file (:meth:`_abandon`): the closes that follow cannot
+    descriptor is pointed at an in-memory file (:func:`abandon`): the closes that follow cannot
     fail, and every id is closed, innermost first, before the error goes on.
     """
 
@@ -66,17 +66,9 @@ class Writer:
         os.truncate(self.path, os.stat(self.path).st_size)  # give back what was reserved beyond the end
 
     def _abandon(self) -> None:
-        """Send HDF5's further writes to this file into memory (the temporary is removed anyway)."""
-        if self._abandoned:
-            return
-        self._abandoned = True
-        fd = self.fid.get_vfd_handle()
-        mem = os.memfd_create("dpexp-abandoned") if hasattr(os, "memfd_create") else \
-            os.open(os.devnull, os.O_RDWR)
-        try:
-            os.dup2(mem, fd)
-        finally:
-            os.close(mem)
+        if not self._abandoned:
+            self._abandoned = True
+            abandon(self.fid)
 
     def _close_abandoned(self) -> None:
         self._abandon()
@@ -133,6 +125,19 @@ class Writer:
             raise
         finally:
             gid.close()
+
+
+def abandon(fid) -> None:
+    """Point the descriptor of the open HDF5 file ``fid`` (h5py FileID, sec2 driver) at an in-memory
+    file, so that HDF5's further writes to it, and so its closes, cannot fail: call it once a write
+    has failed, before anything is closed; the file itself is to be removed anyway."""
+    fd = fid.get_vfd_handle()
+    mem = os.memfd_create("dpexp-abandoned") if hasattr(os, "memfd_create") else \
+        os.open(os.devnull, os.O_RDWR)
+    try:
+        os.dup2(mem, fd)
+    finally:
+        os.close(mem)
 
 
 def reserve(fd: int, size: int) -> None:
