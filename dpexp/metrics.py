@@ -24,7 +24,7 @@ UNITS = {
     **{f"control_energy_{d}": u for d, u in zip(DOFS, ("N^2 s", "N^2 s", "N^2 m^2 s"), strict=True)},
     **{f"theta_norm_{d}": u for d, u in zip(DOFS, ("N", "N", "N m"), strict=True)},
     "theta_norm": "N and N m (Frobenius norm of all three rows)",
-    "delta_hat_final": "1",
+    "delta_hat_final": "N",
     "duration": "s",
 }
 

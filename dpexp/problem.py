@@ -184,7 +184,9 @@ def _plant(cfg: Config, field, memory) -> Plant:
 
 def memory_arrays(memory) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The fluid-memory state-space fits of a dpexp.hydro.FluidMemory (or None) as flat arrays:
-    mu_i = sum_j C_ij x_ij, x_ij_dot = A_ij x_ij + B_ij nu_r,j (Fossen 2021, sec. 6.x; MSS *ABC.mat).
+    mu_i = sum_j C_ij x_ij, x_ij_dot = A_ij x_ij + B_ij nu_r,j: the radiation memory of Cummins (1962) as the
+    state-space fits of MSS's FDI toolbox (Perez & Fossen 2009, Modeling, Identification and Control 30(1)),
+    stored in MSS *ABC.mat.
     The index has one row per pair, columns dpexp.layout.MEMORY_PAIR."""
     idx, A, B, C = [], [], [], []
     off = aoff = 0

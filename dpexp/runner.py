@@ -25,7 +25,7 @@ UNITS = {
     "time": "s", "eta": "m, m, rad", "nu": "m/s, m/s, rad/s", "eta_measured": "m, m, rad",
     "controller/eta": "m, m, rad", "controller/nu": "m/s, m/s, rad/s",
     "controller/alpha1_dot": "m/s^2, m/s^2, rad/s^2", "controller/theta": "N, N, N m",
-    "controller/delta_hat": "1", "controller/rbf_centers": "m/s, m/s, rad/s, m/s^2, m/s^2, rad/s^2",
+    "controller/delta_hat": "N", "controller/rbf_centers": "m/s, m/s, rad/s, m/s^2, m/s^2, rad/s^2",
     "controller/rbf_widths": "1", "tau": "N, N, N m", "disturbance": "N, N, N m",
     **{f"disturbance_parts/{p}": "N, N, N m" for p in ("bias", "drift", "wind", "current", "crossflow")},
     "eta_wf": "m, m, rad", "waves/omega": "rad/s", "waves/direction": "rad", "waves/amplitude": "m",

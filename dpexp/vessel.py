@@ -1,7 +1,8 @@
 """The low-frequency 3-DOF ship model: kinematics and a pure right-hand side.
 
 eta = [x, y, psi] (north, east, heading; earth-fixed), nu = [u, v, r] (body).
-eta_dot = J(psi) nu, M nu_dot = tau + d - D nu (Hu et al. 2019, eqs. 1-2; Fossen 2021, eq. 6.xx),
+eta_dot = J(psi) nu, M nu_dot = tau + d - D nu (Hu et al. 2019, eqs. 1-2; the linear low-speed DP model of
+Fossen, Sagatun & Sorensen 1996 and MSS supply.m),
 where d collects every environmental load in the body frame (bias, drift, wind and the current's
 effect D (nu - nu_r)), so that D nu_r appears as in Fossen (2021), sec. 10.3.
 """

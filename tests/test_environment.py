@@ -1,4 +1,4 @@
-"""Environment loads against physics.md's magnitudes, the compiled kernels against the numpy models,
+"""Environment loads against their expected magnitudes, the compiled kernels against the numpy models,
 and the plant fidelity recorded in the run file."""
 
 import json
@@ -19,15 +19,16 @@ AT_REST = ["sim.eta0=[0,0,0]", "sim.duration=1", "sensors=ideal", "sea.waves.ena
            "sea.bias.enabled=false", "controller=open_loop"]
 
 
-def test_current_through_the_design_damping_matches_physics_md():
-    """0.1 m/s towards 350 deg through D = B(0.105) + Bv: about 13 kN / -1.4 kN (physics.md sec. 3)."""
+def test_current_through_the_design_damping_has_the_expected_magnitude():
+    """0.1 m/s towards 350 deg through D = B(0.105) + Bv (dpexp/conf/ship/supply.yaml): D times the current
+    in body axes at heading 0 is about 13 kN / -1.4 kN."""
     res = simulate(compose([*AT_REST, "sea.wind.speed=0"]))
     cur = res["disturbance_parts/current"][0]
     np.testing.assert_allclose(cur[:2], [12.79e3, -1.437e3], rtol=2e-3)
     np.testing.assert_allclose(res["disturbance"][0], cur, rtol=1e-12)
 
 
-def test_wind_at_2_65_m_s_has_physics_md_magnitudes():
+def test_wind_at_2_65_m_s_has_the_expected_magnitudes():
     """Supply, heading 0, 2.65 m/s: about 0.6-0.8 kN / 2 kN / 20-40 kN m (sign by convention)."""
     for convention in ("towards", "from"):
         res = simulate(compose([*AT_REST, "sea.current.speed=0", f"sea.wind.convention={convention}"]))
@@ -82,7 +83,8 @@ def test_example2_runs_with_and_without_the_mss_file(with_file, mss_dir, tmp_pat
 
 
 def test_ship_matrices_from_the_mss_file(mss_dir):
-    """ship.matrices=lf reads MRB + A(0.105), B(0.105) + Bv: physics.md's numbers; dp_block MSS's."""
+    """ship.matrices=lf reads MRB + A(0.105), B(0.105) + Bv: the supply config's numbers; dp_block MSS's DP
+    block (the values in dpexp/conf/ship/supply.yaml's comments)."""
     file = f"ship.hydro_file={mss_dir / 'supply.mat'}"
     lf = simulate(compose([*AT_REST, file, "ship.matrices=lf"]))
     dp = simulate(compose([*AT_REST, file, "ship.matrices=dp_block"]))

@@ -1,7 +1,8 @@
 """Tests of dpexp.hydro: MSS importer, defect correction, LF matrices, RAO/drift lookup, ship config export.
 
-The MSS files are read from ../shared/mss relative to the repository root (never copied into the repo); tests
-that need them skip when that folder is absent. The expected 3x3 matrices are the facts of physics.md, sec. 2.
+The MSS vessel files are read from tests.conftest.MSS_DIR (never copied into the repo); tests that need them
+skip when that folder is absent. The expected 3x3 matrices are those of MSS supply.mat and semisub.mat (commit
+736a3d1) written in the ship configs, dpexp/conf/ship/*.yaml (values and comments).
 """
 
 from __future__ import annotations
@@ -58,7 +59,7 @@ def semisub() -> HydroDB:
     return _load("semisub", correct=True)
 
 
-# ------------------------------------------------------------ loading, main data, LF matrices (physics.md 2)
+# ------------------------------------------------------------ loading, main data, LF matrices (MSS files)
 @needs_mss
 def test_main_dimensions(supply: HydroDB, semisub: HydroDB) -> None:
     assert supply.main["Lpp"] == pytest.approx(82.8, rel=1e-6)
@@ -83,11 +84,11 @@ def test_shapes_and_grids(supply: HydroDB, semisub: HydroDB) -> None:
     assert supply.freqs[0] == pytest.approx(0.105, abs=1e-3)
     assert supply.freqs[-1] == pytest.approx(3.14, abs=0.01)
     assert semisub.freqs[0] == 0.0 and semisub.freqs[-1] == pytest.approx(10.0)
-    # the sha256 listed in ../shared/mss/README.md
+    # the sha256 of MSS supply.mat at commit 736a3d1
     assert supply.sha256 == "77b10b55ca70b86809528376bd0bda1eb7b53cd082e6b22c670de98d4dbb9f14"
 
 
-PHYSICS_MD = {  # (ship, mass option, damping option): (M, D) from physics.md, section 2
+MSS_MATRICES = {  # (ship, mass option, damping option): (M, D) as in dpexp/conf/ship/*.yaml
     ("supply", "lf", "lf"): (
         [[7.2085e6, 0, 0], [0, 9.1791e6, -4.0592e7], [0, -4.0592e7, 4.0672e9]],
         [[1.2987e5, 0, 0], [0, 8.2783e4, -358], [0, -358, 1.8317e8]]),
@@ -102,11 +103,11 @@ PHYSICS_MD = {  # (ship, mass option, damping option): (M, D) from physics.md, s
 
 
 @needs_mss
-@pytest.mark.parametrize("key", list(PHYSICS_MD), ids=lambda k: "-".join(k))
+@pytest.mark.parametrize("key", list(MSS_MATRICES), ids=lambda k: "-".join(k))
 def test_lf_matrices_match_physics_md(key: tuple[str, str, str], supply: HydroDB, semisub: HydroDB) -> None:
     db = {"supply": supply, "semisub": semisub}[key[0]]
     M, D = hydro.lf_matrices(db, mass=key[1], damping=key[2])
-    M_ref, D_ref = (np.asarray(x, dtype=float) for x in PHYSICS_MD[key])
+    M_ref, D_ref = (np.asarray(x, dtype=float) for x in MSS_MATRICES[key])
     np.testing.assert_allclose(M, M_ref, rtol=1e-3, atol=1e-6 * np.abs(M_ref).max())
     np.testing.assert_allclose(D, D_ref, rtol=2e-3, atol=1e-6 * np.abs(D_ref).max())
 
@@ -150,7 +151,7 @@ def test_abc_path_none_when_absent(tmp_path: Path) -> None:
     assert db.fluid_memory is not None and db.fluid_memory.MA.shape == (3, 3)
 
 
-# ------------------------------------------------------------ data defects and their fix (physics.md 3)
+# ------------------------------------------------------------ data defects and their fix (README physics)
 @needs_mss
 def test_raw_defects_detected(raw: HydroDB) -> None:
     res, diag = hydro.symmetry_residual(raw), hydro.diagnose_tables(raw)

@@ -147,3 +147,10 @@ def test_every_log_column_is_written_and_every_logged_signal_has_a_name_and_unit
         assert isinstance(UNITS.get(name), str) and UNITS[name], name
         if name in LOG.names:
             np.testing.assert_array_equal(data.reshape(len(traj.log), -1), traj.log[:, LOG.slice(name)])
+
+
+def test_delta_hat_is_in_newtons():
+    """h_r = -z2 delta_hat^2 / (delta_hat ||z2|| + rho) is a force (eq. 24): delta_hat is in N."""
+    from dpexp.metrics import UNITS as METRIC_UNITS
+
+    assert UNITS["controller/delta_hat"] == "N" and METRIC_UNITS["delta_hat_final"] == "N"

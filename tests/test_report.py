@@ -213,7 +213,8 @@ def test_sweep_bad_metric_and_no_csv(tmp_path: Path, capsys) -> None:
 
 @pytest.mark.slow
 def test_full_horizon_report_states_the_known_differences(tmp_path: Path) -> None:
-    """The paper's horizon-length report: Ex. 1 cannot settle before the K1 bound (physics.md sec. 1)."""
+    """The paper's horizon-length report: Ex. 1 cannot settle before the K1 bound (README, "Known facts
+    about the paper")."""
     run_report(tmp_path, cases.DEFAULT_DURATION, 1, progress=False)
     rows = _csv(tmp_path / "table1.csv")
     from dpexp.report.cases import kinematic_bound

@@ -32,7 +32,8 @@ from tests.conftest import MSS_DIR  # noqa: E402
 
 
 def _jonswap_reference(w: float, hs: float, wp: float, gamma: float, coef: float) -> float:
-    """Independent scalar transcription of physics.md sec. 3."""
+    """Independent scalar transcription of the JONSWAP spectrum with MSS's shape factors (MSS
+    LIBRARY/environment/waveSpectrum.m): sigma 0.07 / 0.09 about w_p, c = 1 - 0.287 ln gamma."""
     g = 9.81
     if w == 0.0:
         return 0.0
@@ -111,7 +112,8 @@ def test_drawn_hs(cutoff: str, sea: tuple[float, float]) -> None:
 def test_mss_cutoff_counts() -> None:
     """MSS's threshold energy_limit (4 Hs)^2 / N keeps 38 of 200 cells, 85 % of the energy, for both paper
     sea states with alpha = 5/16 and every seed (the cell energies do not depend on the random numbers);
-    with alpha = 0.2 it keeps 32. physics.md's "32-38 of 200 (69-85 % of the energy)" is these two cases."""
+    with alpha = 0.2 it keeps 32: "32-38 of 200 cells (69-85 % of the energy)" for MSS's cut-off is these two
+    cases."""
     for sea in (EX1, EX2):
         for seed in range(6):
             for alpha, n in (("mss", 38), ("paper", 32)):
@@ -245,7 +247,8 @@ def test_builtin_symmetry_and_long_waves() -> None:
     assert wall_drift_coefficients(np.array([2.0]), np.array([0.0]), *SUPPLY)[0, 0] > 0
 
 
-# physics.md "Expected magnitudes" (continuous spectrum): WF cm, cm, deg; drift kN, kN, kNm
+# Expected magnitudes with the corrected MSS tables (continuous spectrum, an independent computation):
+# WF cm, cm, deg; drift kN, kN, kNm
 EXPECTED = {
     ("supply", EX1): ((1.1, 1.1, 0.02), (0.012, 0.3, -0.7)),
     ("supply", EX2): ((6.5, 5.7, 0.10), (0.1, 3.7, 1.4)),
@@ -292,8 +295,8 @@ def _hydro_or_skip():
 @pytest.mark.parametrize("ship,sea", list(EXPECTED))
 def test_mss_magnitudes(ship: str, sea: tuple[float, float]) -> None:
     """With MSS's tables (corrected for their symmetry defects), beta = Psi - psi, mean propagation direction
-    35 deg and heading 0: WF motion and mean drift within a factor 1.5 of physics.md's continuous-spectrum
-    values (and of the same sign), averaged over 4 seeds of a 60 x 30 component grid."""
+    35 deg and heading 0: WF motion and mean drift within a factor 1.5 of the continuous-spectrum values of
+    EXPECTED (and of the same sign), averaged over 4 seeds of a 60 x 30 component grid."""
     hydro = _hydro_or_skip()
     db = hydro.load_mss(MSS_DIR / f"{ship}.mat")
     wf, dr = _averaged(lambda c: wave_field_from_hydro(db, c), sea)

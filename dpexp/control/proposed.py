@@ -38,7 +38,8 @@ class NNLaw:
 
 
 def backstep(eta: np.ndarray, nu: np.ndarray, eta_d: np.ndarray, K1: np.ndarray):
-    """z1, alpha1, z2 and the analytic alpha1_dot (Hu et al. 2019, eqs. 10-14).
+    """z1, z2 (Hu et al. 2019, eqs. 10-13), the virtual control alpha1 (eq. 15) and its analytic
+    derivative alpha1_dot (eq. 14).
 
     alpha1 = -J^T K1 z1, alpha1_dot = -(dJ^T/dpsi) r K1 z1 - J^T K1 J nu (eta_d constant).
     """

@@ -1,4 +1,4 @@
-"""Gaussian radial basis functions (Hu et al. 2019, eq. 19; Sec. 4.1 for the centre layout)."""
+"""Gaussian radial basis functions (Hu et al. 2019, eq. 6; Sec. 4.1 for the centre layout)."""
 
 from __future__ import annotations
 
@@ -12,6 +12,6 @@ def rbf_centers(low: np.ndarray, high: np.ndarray, nodes: int) -> np.ndarray:
 
 
 def rbf(s: np.ndarray, centers: np.ndarray, widths: np.ndarray) -> np.ndarray:
-    """beta_j(s) = exp(-||s - kappa_j||^2 / h_j^2), shape (l,) (Hu et al. 2019, eq. 19)."""
+    """beta_j(s) = exp(-||s - kappa_j||^2 / h_j^2), shape (l,) (Hu et al. 2019, eq. 6)."""
     diff = centers - s[None, :]
     return np.exp(-np.sum(diff * diff, axis=1) / widths**2)

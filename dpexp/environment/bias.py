@@ -1,4 +1,5 @@
-"""The slowly varying bias b: a first-order Markov process, earth-fixed (Fossen 2021, sec. 8.2.x).
+"""The slowly varying bias b: a first-order Markov process, earth-fixed, the bias model of the passive DP
+observer (Fossen & Strand 1999, Automatica 35(1); Fossen 2021, ch. 13).
 
 b_dot = -T_b^-1 b + E_b w with unit white noise w; E_b = std sqrt(2 / T_b) gives the stationary
 standard deviation ``std``. b enters the body as R(psi)^T b.

@@ -30,6 +30,6 @@ def crossflow_drag(nu_r: np.ndarray, Lpp: float, B: float, T: float, cd: float, 
 
 
 def relative_velocity(nu: np.ndarray, psi: float, v_c: np.ndarray) -> np.ndarray:
-    """nu_r = nu - [R(psi)^T v_c; 0] (Fossen 2021, eq. 10.xx, irrotational current)."""
+    """nu_r = nu - [R(psi)^T v_c; 0] (Fossen 2021, sec. 10.3, irrotational current)."""
     v_body = rotation(psi)[:2, :2].T @ v_c
     return np.array([nu[0] - v_body[0], nu[1] - v_body[1], nu[2]])

@@ -56,7 +56,7 @@ ROWS_WEIGHTS = (
     Row("theta_norm_sway", "final ‖theta_2‖ (sway)", "N", fmt=".1f"),
     Row("theta_norm_yaw", "final ‖theta_3‖ (yaw)", "N m", fmt=".1f"),
     Row("theta_norm", "final ‖Theta‖ (all three)", "N, N m", fmt=".1f"),
-    Row("delta_hat_final", "final delta_hat (eq. 25)", "-", fmt=".1f"),
+    Row("delta_hat_final", "final delta_hat (eq. 25)", "N", fmt=".1f"),
 )
 TABLES = {"table1": ROWS_T1, "table1_settled": ROWS_SETTLED, "weights": ROWS_WEIGHTS}
 

@@ -5,7 +5,7 @@ K2: [2.0e6, 2.0e6, 2.0e9]        # diagonal of K2 (Sec. 4.1)
 nodes: 20                        # RBF nodes per DOF (Sec. 4.1)
 center_low: [-2.0, -2.0, -0.1, -2.0, -2.0, -0.02]   # lower corner of the centre box (Sec. 4.1)
 center_high: [20.0, 20.0, 0.2, 1.0, 1.0, 0.01]      # upper corner; centres are a linspace per dimension
-width: 5.0                       # h_j (Sec. 4.1)
+width: 5.0                       # h_j of the Gaussian RBF (eq. 6; Sec. 4.1)
 Gamma: [1.0e2, 1.0e2, 1.0e4]     # Gamma_i = value * I_20 (Sec. 4.1)
 sigma: [1.0e-5, 1.0e-5, 1.0e-8]  # sigma-modification (Sec. 4.1)
 theta0: 0.0                      # initial NN weights (Sec. 4.1)

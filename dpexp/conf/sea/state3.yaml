@@ -26,5 +26,5 @@ wind:
 bias:
   enabled: true
   b0: [10.0, 10.0, 100.0]        # kN, kN, kN m, earth-fixed b(0) (Sec. 4.1)
-  T: [1000.0, 1000.0, 1000.0]    # s, Markov time constants (Fossen 2021, sec. 8.2.x; a dpexp choice)
+  T: [1000.0, 1000.0, 1000.0]    # s, Markov time constants (Fossen & Strand 1999; a dpexp choice)
   std: [1.0, 1.0, 10.0]          # kN, kN, kN m: stationary standard deviation (a dpexp choice)
