@@ -39,6 +39,67 @@ def test_open_loop_supply76_matches_the_closed_form():
     np.testing.assert_allclose(res["eta"][:, :2], ref.y[:2].T, rtol=1e-7, atol=1e-6)
 
 
+# Fossen, Sagatun & Sorensen (1996) in Bis scaling, as MSS CRAFT/SHIP/models/supply.m writes them
+BIS_L, BIS_G, BIS_MASS = 76.2, 9.81, 6000e3
+MBIS = np.array([[1.1274, 0, 0], [0, 1.8902, -0.0744], [0, -0.0744, 0.1278]])
+DBIS = np.array([[0.0358, 0, 0], [0, 0.1183, -0.0124], [0, -0.0041, 0.0308]])
+
+
+def mss_supply_matrices():
+    """M and D exactly as MSS supply.m computes them (T and Tinv as there)."""
+    T, Tinv = np.diag([1, 1, 1 / BIS_L]), np.diag([1, 1, BIS_L])
+    M = BIS_MASS * Tinv @ Tinv @ (T @ MBIS @ Tinv)
+    D = BIS_MASS * Tinv @ Tinv @ (np.sqrt(BIS_G / BIS_L) * T @ DBIS @ Tinv)
+    return M, D
+
+
+def test_supply76_matrices_are_the_bis_model_at_full_precision():
+    """The config's M and D equal the Bis-scaled matrices of MSS supply.m to 1e-12 (not 5 digits)."""
+    M, D = supply76_matrices()
+    M_mss, D_mss = mss_supply_matrices()
+    np.testing.assert_allclose(M, M_mss, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(D, D_mss, rtol=1e-12, atol=0)
+
+
+def _mss_supply_rk4(M, D, tau, x0, dt, n, every):
+    """MSS supply.m's xdot = A x + B tau, x = [x y psi u v r], A = [0 R; 0 -M^-1 D], B = [0; M^-1],
+    integrated by a plain RK4 at the engine's step; every ``every``-th state."""
+    Minv = np.linalg.inv(M)
+
+    def f(x):
+        c, s = np.cos(x[2]), np.sin(x[2])
+        R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+        return np.concatenate([R @ x[3:], -Minv @ D @ x[3:] + Minv @ tau])
+
+    x, out = np.array(x0, float), [np.array(x0, float)]
+    for k in range(1, n + 1):
+        k1 = f(x)
+        k2 = f(x + 0.5 * dt * k1)
+        k3 = f(x + 0.5 * dt * k2)
+        k4 = f(x + dt * k3)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if k % every == 0:
+            out.append(x.copy())
+    return np.array(out)
+
+
+def test_open_loop_supply76_agrees_with_mss_supply_m():
+    """A 100 s open-loop run against an independent integration of MSS's own model (its M, D from the Bis
+    matrices): within 1e-9 of each signal's range; the 5-digit matrices of old miss by up to 8e-6 here."""
+    tau, dt, every = np.array([2e5, 1e5, 5e6]), 0.05, 20
+    res = simulate(compose([*OPEN, "controller.tau=[2e5,1e5,5e6]", "sim.duration=100", "sim.log_dt=1",
+                            "sim.eta0=[0,0,0]", "sim.nu0=[0.5,0,0]"]))
+    got = np.concatenate([res["eta"], res["nu"]], axis=1)
+    x0 = [0, 0, 0, 0.5, 0, 0]
+    want = _mss_supply_rk4(*mss_supply_matrices(), tau, x0, dt, 2000, every)
+    span = want.max(axis=0) - want.min(axis=0)
+    assert np.all(np.abs(got - want).max(axis=0) <= 1e-9 * span), np.abs(got - want).max(axis=0) / span
+    rounded = (np.array([[6.7644e6, 0, 0], [0, 1.1341e7, -3.4016e7], [0, -3.4016e7, 4.4524e9]]),
+               np.array([[7.7071e4, 0, 0], [0, 2.5468e5, -2.0342e6], [0, -6.7258e5, 3.8501e8]]))
+    old = _mss_supply_rk4(*rounded, tau, x0, dt, 2000, every)
+    assert (np.abs(old - want).max(axis=0) / span).max() > 1e-6  # the check can tell 5 digits apart
+
+
 def test_rk4_is_fourth_order():
     """Halving dt divides the error of a nonlinear open-loop run by about 16."""
     base = [*OPEN, "controller.tau=[3e5,2e5,3e7]", "sim.duration=60", "sim.log_dt=4",

@@ -1,14 +1,18 @@
 # The 76.2 m, 6000 t supply vessel of Fossen, Sagatun & Sorensen (1996), "Identification of dynamically
 # positioned ships", Control Eng. Practice 4(3):369-376, Bis scaling (the model of MSS supply.m).
-# M = m T^-2 (T Mbis T^-1), D = m T^-2 (sqrt(g/L) T Dbis T^-1), T = diag(1, 1, 1/L) (README physics; MSS file).
+# M = m T^-2 (T Mbis T^-1), D = m T^-2 (sqrt(g/L) T Dbis T^-1), T = diag(1, 1, 1/L), L = 76.2 m, m = 6.0e6 kg,
+# g = 9.81 m/s^2, Mbis = [[1.1274, 0, 0], [0, 1.8902, -0.0744], [0, -0.0744, 0.1278]],
+# Dbis = [[0.0358, 0, 0], [0, 0.1183, -0.0124], [0, -0.0041, 0.0308]] (MSS CRAFT/SHIP/models/supply.m).
+# Evaluated exactly (M exact, D to double precision): the open loop agrees with MSS supply.m to 1e-9.
 name: supply76
 description: "Fossen et al. (1996) supply vessel, L 76.2 m, 6000 t, linear Bis model"
 Lpp: 76.2          # m (Fossen et al. 1996)
 B: 18.8            # m (a dpexp estimate; enters only the wind areas below)
 T: 6.0             # m (a dpexp estimate)
 mass: 6.0e6        # kg (Fossen et al. 1996)
-M: [[6.7644e6, 0.0, 0.0], [0.0, 1.1341e7, -3.4016e7], [0.0, -3.4016e7, 4.4524e9]]
-D: [[7.7071e4, 0.0, 0.0], [0.0, 2.5468e5, -2.0342e6], [0.0, -6.7258e5, 3.8501e8]]   # not symmetric
+M: [[6764400.0, 0.0, 0.0], [0.0, 11341200.0, -34015680.0], [0.0, -34015680.0, 4452378192.0]]
+D: [[77071.05342208936, 0.0, 0.0], [0.0, 254678.92792830087, -2034159.13289005],
+    [0.0, -672584.8745846133, 385007267.6231961]]   # not symmetric
 hydro_file: null   # an MSS vessel .mat: waves from its RAO and drift tables
 matrices: config   # config: M, D above | lf | dp_block | memory: read from hydro_file (README)
 fluid_memory: false  # radiation memory from hydro_file's *ABC.mat state-space fit
