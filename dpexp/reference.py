@@ -135,6 +135,44 @@ def _accumulate(acc, x, tau, eta_d, band, t, dt) -> None:
         a["abs_error_out"][:] = a["abs_error"]
 
 
+def _waves(field, t: float, eta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The wave-frequency motion and the wave drift at t (zeros without waves)."""
+    if field is None:
+        return np.zeros(3), np.zeros(3)
+    drift = newman_drift(field, t, eta[2], eta[0], eta[1]) if field.newman else mean_drift(field, eta[2])
+    return wave_frequency_motion(field, t, eta), drift
+
+
+def _sensors(cfg: Config, prob, waves: bool) -> tuple:
+    """The filter chain (Ad, Bd, Cd, Dd), its states at rest on the first measurement, the noise std,
+    whether the wave motion is measured and whether the law sees held samples."""
+    sen = cfg.sensors
+    Ad, Bd, Cd, Dd = filter_chain(sen.lowpass_T, sen.notch, sen.notch_num, sen.notch_den, prob.dt)
+    std = np.array(sen.noise_std, float) * DEG
+    wave_on = bool(sen.wave_motion and waves)
+    sampled = bool(len(Bd) > 0 or np.any(std > 0) or wave_on)
+    xf = [np.linalg.solve(np.eye(len(Bd)) - Ad, Bd * u) for u in STATE.get(prob.x0, "eta")] if len(Bd) else []
+    return (Ad, Bd, Cd, Dd), xf, std, wave_on, sampled
+
+
+def _filtered(filt: tuple, xf: list, meas: np.ndarray) -> np.ndarray:
+    """The filter chain's output per channel, y = C x + D u, its states advanced x <- A x + B u."""
+    Ad, Bd, Cd, Dd = filt
+    out = meas.copy()
+    for i in range(3):
+        out[i] = Dd * meas[i] + (Cd @ xf[i] if len(Bd) else 0.0)
+        if len(Bd):
+            xf[i] = Ad @ xf[i] + Bd * meas[i]
+    return out
+
+
+def _healthy(x: np.ndarray, max_pos: float, max_vel: float) -> bool:
+    """Every state finite, the position and velocity within their limits."""
+    eta, nu = STATE.get(x, "eta"), STATE.get(x, "nu")
+    return bool(np.all(np.isfinite(x)) and max(abs(eta[0]), abs(eta[1])) <= max_pos
+                and np.abs(nu).max() <= max_vel)
+
+
 def integrate_reference(cfg: Config, field=None, memory=None) -> eng.Trajectory:
     """Run the closed loop of a validated ``cfg`` with numpy, step by step; ``field`` is the run's
     WaveField (or None), as dpexp.runner.wave_field draws it, ``memory`` its fluid-memory fit (or None).
@@ -143,12 +181,8 @@ def integrate_reference(cfg: Config, field=None, memory=None) -> eng.Trajectory:
 
     prob = build_problem(cfg, field, memory=memory)  # the run's scalars (steps, bands, x0): no kernel code
     lp = _loop(cfg, memory)
-    sen, dt, n_steps, every = cfg.sensors, prob.dt, prob.n_steps, prob.log_every
-    Ad, Bd, Cd, Dd = filter_chain(sen.lowpass_T, sen.notch, sen.notch_num, sen.notch_den, dt)
-    std = np.array(sen.noise_std, float) * DEG
-    wave_on = bool(sen.wave_motion and field is not None)
-    sampled = bool(len(Bd) > 0 or np.any(std > 0) or wave_on)
-    xf = [np.linalg.solve(np.eye(len(Bd)) - Ad, Bd * u) for u in STATE.get(prob.x0, "eta")] if len(Bd) else []
+    dt, n_steps, every = prob.dt, prob.n_steps, prob.log_every
+    filt, xf, std, wave_on, sampled = _sensors(cfg, prob, field is not None)
     n_log = n_steps // every + 1
     log = np.full((n_log, LOG.size()), np.nan)
     theta = np.full((n_log, THETA_ROWS, len(prob.widths)), np.nan)
@@ -157,25 +191,15 @@ def integrate_reference(cfg: Config, field=None, memory=None) -> eng.Trajectory:
     status, done = "ok", n_steps
     noise_s = noise_b = np.zeros((0, 3))
     for k in range(n_steps + 1):
-        if k % eng.BLOCK == 0 and k < n_steps:
-            rows = min(eng.BLOCK, n_steps - k)
-            noise_s, noise_b = rng_s.standard_normal((rows, 3)), rng_b.standard_normal((rows, 3))
+        if k % eng.BLOCK == 0 and k < n_steps:  # the engine's noise blocks
+            noise_s, noise_b = (r.standard_normal((min(eng.BLOCK, n_steps - k), 3)) for r in (rng_s, rng_b))
         j, t = k % eng.BLOCK if k < n_steps else eng.BLOCK, k * dt
         sample = j < noise_s.shape[0] and k < n_steps
-        wf = drift = np.zeros(3)
         eta = STATE.get(x, "eta")
-        if field is not None:
-            wf = wave_frequency_motion(field, t, eta)
-            drift = (newman_drift(field, t, eta[2], eta[0], eta[1]) if field.newman
-                     else mean_drift(field, eta[2]))
+        wf, drift = _waves(field, t, eta)
         meas = eta + float(wave_on) * wf + (std * noise_s[j] if sample else 0.0)
         w_b = noise_b[j] / np.sqrt(dt) if sample else np.zeros(3)
-        eta_c = meas.copy()
-        if sampled:
-            for i in range(3):
-                eta_c[i] = Dd * meas[i] + (Cd @ xf[i] if len(Bd) else 0.0)
-                if len(Bd):
-                    xf[i] = Ad @ xf[i] + Bd * meas[i]
+        eta_c = _filtered(filt, xf, meas) if sampled else meas.copy()
         held = (lambda xs, e=eta_c: e) if sampled else (lambda xs: STATE.get(xs, "eta").copy())
         k1, parts = _rhs(lp, x, held(x), w_b, drift)
         if k % every == 0:
@@ -191,9 +215,7 @@ def integrate_reference(cfg: Config, field=None, memory=None) -> eng.Trajectory:
         xs = x + dt * k3
         k4 = _rhs(lp, xs, held(xs), w_b, drift)[0]
         x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        eta, nu = STATE.get(x, "eta"), STATE.get(x, "nu")
-        if not (np.all(np.isfinite(x)) and max(abs(eta[0]), abs(eta[1])) <= prob.max_pos
-                and np.abs(nu).max() <= prob.max_vel):
+        if not _healthy(x, prob.max_pos, prob.max_vel):
             status, done = "diverged", k + 1
             break
     rows = min((done - 1) // every + 1, n_log) if status != "ok" else n_log
