@@ -36,6 +36,7 @@ def run_point(cfg: DictConfig, run_dir: Path, overrides: list[str], progress: bo
     from dpexp.runner import run_job
     from dpexp.store import config_text
     from dpexp.sweep import clean_temporaries, reusable
+    from dpexp.sweepdir import SweepDirError, refuse_replacing
 
     mark_started()
     resolved = config_text(cfg)
@@ -45,8 +46,11 @@ def run_point(cfg: DictConfig, run_dir: Path, overrides: list[str], progress: bo
             old = reusable(run_dir, resolved)
             if old is not None:
                 return old[0], old[1], True
+            refuse_replacing(run_dir, resolved)  # another config's finished run stays as it is
             res = run_job(cfg, run_dir, overrides, progress, resolved)
             return res.status, res.metrics, False
+    except SweepDirError:
+        raise  # nothing is written into a directory that holds another experiment's run
     except ConfigError as err:
         if not _in_multirun():  # a run refused before it started: exit 2 (hydra_main)
             raise
@@ -78,6 +82,7 @@ def _grid(cfg: DictConfig, job_dir: Path, overrides: list[str]) -> list[dict]:
     from dpexp.faults import mark_started
     from dpexp.store import config_text
     from dpexp.sweep import clean_temporaries, grid_points, make_row, reusable
+    from dpexp.sweepdir import refuse_replacing
     from dpexp.validation import validate
 
     points = grid_points(cfg)
@@ -96,6 +101,7 @@ def _grid(cfg: DictConfig, job_dir: Path, overrides: list[str]) -> list[dict]:
         texts[i] = config_text(point)
         old = reusable(job_dir / str(i), texts[i])
         if old is None:
+            refuse_replacing(job_dir / str(i), texts[i])  # before any point runs
             todo.append(i)
         else:
             row(i, *old)
@@ -158,34 +164,61 @@ def _sweep_progress(sweep_dir: Path) -> str:
 
 @hydra.main(version_base="1.3", config_path="conf", config_name="config")
 def hydra_main(cfg: DictConfig) -> dict | None:
-    """Run one job; a diverged run is a result, a failed run is reported and never stops a sweep."""
-    from dpexp.sweep import make_row, update_table
+    """Run one job; a diverged run is a result, a failed run is reported and never stops a sweep.
+    Exit codes (single run): 2 bad input or a directory holding another experiment's run, 1 a failed
+    run (or a grid with a failed point), 0 otherwise; nothing escapes as a traceback."""
+    from dpexp.faults import fault_line
 
     hc = HydraConfig.get()
     run_dir = Path(hc.runtime.output_dir).resolve()
     multirun = hc.mode == RunMode.MULTIRUN
-    overrides = list(hc.overrides.task)
-    mode = cfg.sim.progress
-    progress = mode == "on" or (mode == "auto" and not multirun and sys.stderr.isatty())
     try:
-        if cfg.get("grid") is not None:
-            rows = _grid(cfg, run_dir, overrides)
-            if multirun:  # the grid's points as rows (job, point) of the sweep's table
-                sweep_dir = Path(hc.sweep.dir).resolve()
-                job = str(run_dir.relative_to(sweep_dir))
-                update_table(sweep_dir, *[{**r, "job": hc.job.num, "point": r["job"],
-                                           "run_dir": f"{job}/{r['run_dir']}"} for r in rows])
-            return None
-        status, metrics, reused = run_point(cfg, run_dir, overrides, progress)
+        metrics, failed = _job(cfg, hc, run_dir, multirun)
     except (ConfigError, ValueError, KeyError) as err:
         print(f"dpexp: error: {str(err).strip(chr(39))}", file=sys.stderr)
         sys.exit(2)
-    print(_summary(status, metrics, run_dir, reused))
-    if multirun:
-        sweep_dir = Path(hc.sweep.dir).resolve()
-        update_table(sweep_dir, make_row(hc.job.num, str(run_dir.relative_to(sweep_dir)), status,
-                                         overrides, metrics))
-        print(_sweep_progress(sweep_dir), file=sys.stderr)
-    elif status == "failed":
+    except Exception as err:  # noqa: BLE001 - one line, never Hydra's "Error executing job" traceback
+        print(f"dpexp: error: {fault_line(err)}", file=sys.stderr)
+        sys.exit(1)
+    if failed and not multirun:
         sys.exit(1)
     return metrics
+
+
+def _job(cfg: DictConfig, hc, run_dir: Path, multirun: bool) -> tuple[dict | None, bool]:
+    """One job (a run or a grid) and its sweep-table rows; returns (metrics, whether anything failed)."""
+    overrides = list(hc.overrides.task)
+    if cfg.get("grid") is not None:
+        rows = _grid(cfg, run_dir, overrides)
+        if multirun:  # the grid's points as rows (job, point) of the sweep's table
+            sweep_dir = Path(hc.sweep.dir).resolve()
+            job = str(run_dir.relative_to(sweep_dir))
+            _table(sweep_dir, *[{**r, "job": hc.job.num, "point": r["job"],
+                                 "run_dir": f"{job}/{r['run_dir']}"} for r in rows])
+        return None, any(r.get("status") == "failed" for r in rows)
+    mode = cfg.sim.progress
+    progress = mode == "on" or (mode == "auto" and not multirun and sys.stderr.isatty())
+    status, metrics, reused = run_point(cfg, run_dir, overrides, progress)
+    print(_summary(status, metrics, run_dir, reused))
+    if multirun:
+        from dpexp.sweep import make_row
+
+        sweep_dir = Path(hc.sweep.dir).resolve()
+        if _table(sweep_dir, make_row(hc.job.num, str(run_dir.relative_to(sweep_dir)), status, overrides,
+                                      metrics)):
+            print(_sweep_progress(sweep_dir), file=sys.stderr)
+    return metrics, status == "failed"
+
+
+def _table(sweep_dir: Path, *rows: dict) -> bool:
+    """Put rows into the sweep's metrics.csv; a table that cannot be written is one line and the sweep
+    goes on (the end of the multirun rebuilds it from the run files)."""
+    from dpexp.faults import fault_line
+    from dpexp.sweep import update_table
+
+    try:
+        update_table(sweep_dir, *rows)
+        return True
+    except (OSError, ValueError) as err:
+        print(f"dpexp: error: {fault_line(err)}", file=sys.stderr)
+        return False

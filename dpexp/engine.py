@@ -174,9 +174,13 @@ def integrate_iter(problems: Iterable, workers: int | None = None) -> Iterator[T
     with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="dpexp-integrate",
                             initializer=_yield_to_caller) as pool:
         pending: deque = deque()
-        for prob in problems:
-            pending.append(pool.submit(integrate, prob))
-            if len(pending) >= AHEAD * workers:
+        try:
+            for prob in problems:
+                pending.append(pool.submit(integrate, prob))
+                if len(pending) >= AHEAD * workers:
+                    yield pending.popleft().result()
+            while pending:
                 yield pending.popleft().result()
-        while pending:
-            yield pending.popleft().result()
+        except BaseException:  # Ctrl-C or a failed caller: only the runs already integrating finish
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise

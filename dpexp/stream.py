@@ -5,16 +5,13 @@ The engine hands each block's samples to a sink (dpexp.engine.integrate), which 
 resizable, chunked datasets of a temporary run file; the file is renamed onto ``run.h5`` only when it is
 complete (dpexp.atomic), and holds the same datasets, attributes and metrics as a file written whole
 (dpexp.store.write_run), which a test checks. Before the first sample, the file's final size is reserved
-on disk (fallocate, where the file system supports it), so a disk that cannot hold the run fails there,
-with an OSError naming the file, not inside HDF5.
+on disk (dpexp.h5writer.reserve, where the file system supports it), so a disk that cannot hold the run
+fails there; where it cannot reserve, a disk that fills inside HDF5 fails cleanly too (see _write).
 """
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
-import errno
-import os
+import contextlib
 from dataclasses import replace
 from pathlib import Path
 
@@ -24,29 +21,16 @@ import numpy as np
 from dpexp import engine as eng
 from dpexp.atomic import atomic_write
 from dpexp.budget import log_bytes
+from dpexp.h5writer import abandon, reserve
 from dpexp.schema import Config
 from dpexp.store import RunResult, root_attributes
 
 STATIC = ("controller/rbf_centers", "controller/rbf_widths", "waves/")  # not time series
 CHUNK_ROWS = 1024  # samples per HDF5 chunk of a streamed dataset
-FALLOC_FL_KEEP_SIZE = 1  # linux/falloc.h: reserve blocks without changing the file's size
 
 
 def _is_series(name: str) -> bool:
     return not name.startswith(STATIC)
-
-
-def reserve(fd: int, nbytes: int, path: Path) -> None:
-    """Reserve ``nbytes`` of disk for the open file ``fd`` (Linux fallocate, size kept); a file system
-    without fallocate is left as it is. Raises OSError (ENOSPC, EDQUOT, ...) naming ``path``."""
-    libc = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
-    if not hasattr(libc, "fallocate"):
-        return
-    libc.fallocate.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int64, ctypes.c_int64]
-    if libc.fallocate(fd, FALLOC_FL_KEEP_SIZE, 0, nbytes) != 0:
-        code = ctypes.get_errno()
-        if code not in (errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL):
-            raise OSError(code, os.strerror(code), str(path))
 
 
 class _Appender:
@@ -80,23 +64,38 @@ class _Appender:
 
 
 def _write(tmp: Path, cfg: Config, prob, resolved: str, overrides: list[str], progress, out: dict) -> None:
+    """The streamed run file at ``tmp``; after any failure HDF5's descriptor is pointed at memory
+    (dpexp.h5writer.abandon) before the file is closed, so no close can fail half-way (a failed close
+    of an HDF5 file crashes the process at exit)."""
+    f = h5py.File(tmp, "w", rdcc_nbytes=0)  # no chunk cache: every append goes to disk at once
+    try:
+        reserve(f.id.get_vfd_handle(), int(log_bytes(cfg)[1]) + 2**20)
+        _fill(f, cfg, prob, resolved, overrides, progress, out)
+        f.flush()
+    except BaseException:
+        abandon(f.id)
+        with contextlib.suppress(Exception):
+            f.close()
+        raise
+    f.close()
+
+
+def _fill(f: h5py.File, cfg: Config, prob, resolved: str, overrides: list[str], progress, out: dict) -> None:
     from dpexp.runner import UNITS, finish
 
-    with h5py.File(tmp, "w") as f:
-        reserve(f.id.get_vfd_handle(), int(log_bytes(cfg)[1]) + 2**20, tmp)
-        sink = _Appender(f, cfg, prob, UNITS, cfg.store.compression == "gzip")
-        traj = eng.integrate(prob, progress, sink=sink)
-        result = finish(cfg, prob, traj, resolved, overrides)
-        for key, value in root_attributes(result).items():
-            f.attrs[key] = value
-        for name, data in result.signals.items():
-            if name not in sink.names and not (_is_series(name) and data.shape[:1] == (0,)):
-                f.create_dataset(name, data=data).attrs["units"] = result.units.get(name, "")
-        group = f.create_group("metrics")
-        for key, value in result.metrics.items():
-            group.attrs[key] = value
-        static = {n: d for n, d in result.signals.items() if not _is_series(n)}
-        out["result"] = replace(result, signals=static)
+    sink = _Appender(f, cfg, prob, UNITS, cfg.store.compression == "gzip")
+    traj = eng.integrate(prob, progress, sink=sink)
+    result = finish(cfg, prob, traj, resolved, overrides)
+    for key, value in root_attributes(result).items():
+        f.attrs[key] = value
+    for name, data in result.signals.items():
+        if name not in sink.names and not (_is_series(name) and data.shape[:1] == (0,)):
+            f.create_dataset(name, data=data).attrs["units"] = result.units.get(name, "")
+    group = f.create_group("metrics")
+    for key, value in result.metrics.items():
+        group.attrs[key] = value
+    static = {n: d for n, d in result.signals.items() if not _is_series(n)}
+    out["result"] = replace(result, signals=static)
 
 
 def run_streamed(cfg: Config, path: Path, resolved: str, overrides: list[str],

@@ -150,21 +150,22 @@ def collect(sweep_dir: str | Path) -> Path:
     from dpexp.sweepdir import job_count
 
     n_jobs = job_count(sweep_dir)  # the current sweep definition's jobs (its manifest), if known
-    rows = []
-    for job_dir in _numbered(sweep_dir):
-        if n_jobs is not None and int(job_dir.name) >= n_jobs:
-            continue  # a job of an earlier, larger definition of this sweep: kept on disk, not listed
-        row = _run_row(job_dir, sweep_dir, int(job_dir.name))
-        if row is not None:
-            rows.append(row)
-            continue
-        for point_dir in _numbered(job_dir):  # a grid inside this job
-            row = _run_row(point_dir, sweep_dir, int(job_dir.name))
+    with locked(sweep_dir / TABLE_LOCK):  # no row a concurrent update_table adds is lost
+        rows = []
+        for job_dir in _numbered(sweep_dir):
+            if n_jobs is not None and int(job_dir.name) >= n_jobs:
+                continue  # a job of an earlier, larger definition of this sweep: kept on disk, not listed
+            row = _run_row(job_dir, sweep_dir, int(job_dir.name))
             if row is not None:
-                rows.append({**row, "point": int(point_dir.name)})
-    if not rows:
-        raise FileNotFoundError(f"DIR: {sweep_dir} holds no numbered run directories (not a sweep)")
-    return _write_table(sweep_dir, rows)
+                rows.append(row)
+                continue
+            for point_dir in _numbered(job_dir):  # a grid inside this job
+                row = _run_row(point_dir, sweep_dir, int(job_dir.name))
+                if row is not None:
+                    rows.append({**row, "point": int(point_dir.name)})
+        if not rows:
+            raise FileNotFoundError(f"DIR: {sweep_dir} holds no numbered run directories (not a sweep)")
+        return _write_table(sweep_dir, rows)
 
 
 def clean_temporaries(run_dir: Path) -> int:

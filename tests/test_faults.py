@@ -4,7 +4,6 @@ recorded as failed where anything can still be written, one line on stderr, exit
 import errno
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -165,20 +164,6 @@ def test_an_unusable_output_location_is_exit_2_before_anything_is_written(tmp_pa
 
 
 # --- a real small file system (root only) ------------------------------------------------------------
-
-
-@pytest.fixture
-def tiny(tmp_path):
-    """A 4 MiB tmpfs, unmounted afterwards; skipped where it cannot be mounted."""
-    mnt = tmp_path / "mnt"
-    mnt.mkdir()
-    if os.geteuid() != 0 or shutil.which("mount") is None:
-        pytest.skip("mounting a tmpfs needs root")
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=4m", "tmpfs", str(mnt)],
-                      capture_output=True).returncode != 0:
-        pytest.skip("this machine does not allow mounting a tmpfs")
-    yield mnt
-    subprocess.run(["umount", "-l", str(mnt)], capture_output=True)
 
 
 def fill(mnt: Path, leave: int) -> None:

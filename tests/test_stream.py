@@ -1,6 +1,8 @@
 """Resource bounds and streamed logs: estimates refuse what cannot fit; a streamed run file is the file
 written whole, sample for sample."""
 
+import subprocess
+import sys
 from dataclasses import replace
 
 import h5py
@@ -90,3 +92,28 @@ def test_a_streamed_run_is_bounded_where_the_whole_log_would_not_be():
     assert budget.estimate(long, streamed=False).memory > 1e11
     assert budget.estimate(long, streamed=True).memory < 1e9
     budget.check_resources([(validate(_cfg("sim.duration=1e5", "sim.log_dt=0.5")), 1)], streamed=True)
+
+
+STREAM_FILL = """
+import sys
+from pathlib import Path
+from dpexp import budget, compose, stream
+budget.STREAM_BYTES = 0
+if sys.argv[2] == "no-reserve":
+    stream.reserve = lambda fd, n: None  # a file system that cannot reserve: HDF5 meets the full disk
+from dpexp.runner import run_job
+try:
+    run_job(compose(["sim.duration=1000", "sim.log_dt=0.05"]), Path(sys.argv[1]), [], False)
+except OSError as err:
+    print(err.errno, err.filename)
+    sys.exit(1)
+"""
+
+
+@pytest.mark.parametrize("mode", ["reserve", "no-reserve"])
+def test_a_full_disk_fails_a_streamed_run_cleanly(tiny, mode):
+    out = subprocess.run([sys.executable, "-c", STREAM_FILL, str(tiny / "r"), mode], capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 1, (out.returncode, out.stderr[-500:])  # never a crash (-11)
+    assert out.stdout.split() == ["28", str(tiny / "r" / "run.h5")]
+    assert [p.name for p in (tiny / "r").iterdir()] == [".lock"] or not list((tiny / "r").iterdir())
