@@ -180,7 +180,7 @@ def test_borrow_is_a_view_of_the_same_memory_and_refuses_strided_arrays():
 
 def test_compiled_loop_cache_is_keyed_on_every_kernel_source():
     """run_block inlines kernels from several files; its numba cache stamp must cover all of them, or an
-    edit to a kernel would silently run the previously compiled loop."""
+    edit to a kernel or a layout would silently run the previously compiled loop."""
     import hashlib
     from pathlib import Path
 
@@ -191,6 +191,13 @@ def test_compiled_loop_cache_is_keyed_on_every_kernel_source():
     assert names == ["borrow.py", "kernels.py", "kernels_waves.py", "layout.py", "loop.py"]
     digest = hashlib.sha256(b"".join(Path(m.__file__).read_bytes() for m in loop.KERNEL_MODULES)).hexdigest()
     assert loop.run_block._cache._cache_file._source_stamp == digest
+    # the kernels read their offsets from dpexp.layout: their own caches cover it too
+    from dpexp import kernels, kernels_waves, layout
+
+    assert kernels.CACHE_KEYED and kernels_waves.CACHE_KEYED
+    sources = b"".join(Path(m.__file__).read_bytes() for m in (kernels_waves, layout))
+    stamp = hashlib.sha256(sources).hexdigest()
+    assert kernels_waves.wave_init._cache._cache_file._source_stamp == stamp
 
 
 def test_cached_run_noise_equals_the_per_block_draws(monkeypatch):
