@@ -21,6 +21,7 @@ from dpexp.layout import CONTROL, MEMORY_PAIR, PLANT, STATE, WAVE_TABLE, state_t
 from dpexp.schema import Config, OpenLoopConfig, ProposedConfig
 
 LAWS = {"open_loop": LAW_OPEN, "proposed": LAW_PROPOSED, "baseline": LAW_BASELINE}
+RBF_INPUTS = CONTROL.width("rbf_low")  # the NN input s = [nu; alpha1_dot]: one centre coordinate each
 
 
 class Plant(NamedTuple):
@@ -126,7 +127,7 @@ def controller_vector(ctl) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     values: dict[str, object] = {"law": LAWS[ctl.name]}
     if isinstance(ctl, OpenLoopConfig):
         values["tau"] = ctl.tau
-        return CONTROL.pack(values, rbf_K=0), np.zeros((0, 6)), np.zeros(0)
+        return CONTROL.pack(values, rbf_K=0), np.zeros((0, RBF_INPUTS)), np.zeros(0)
     values.update(K1=ctl.K1, K2=ctl.K2, Gamma=ctl.Gamma, sigma=ctl.sigma)
     if isinstance(ctl, ProposedConfig):
         values.update(dead_zone=ctl.dead_zone, rho=ctl.rho, gamma1=ctl.gamma1, gamma2=ctl.gamma2)
@@ -147,7 +148,7 @@ def rbf_fields(centers: np.ndarray, widths: np.ndarray) -> dict[str, object]:
     if n_l == 0:
         return {}
     low = centers[0]
-    step = (centers[-1] - low) / (n_l - 1) if n_l > 1 else np.zeros(6)
+    step = (centers[-1] - low) / (n_l - 1) if n_l > 1 else np.zeros(RBF_INPUTS)
     lin = low + np.arange(n_l)[:, None] * step
     scale = max(float(np.abs(centers).max()), 1.0)
     fast = np.allclose(centers, lin, rtol=0.0, atol=1e-13 * scale) and np.all(widths == widths[0])
