@@ -62,3 +62,19 @@ def test_a_shrunk_sweep_lists_exactly_its_jobs(tmp_path):
     grown = dpexp("run", "-m", *SHORT, f"hydra.sweep.dir={sweep}", "sim.seed=0,1,2")
     assert grown.returncode == 0 and grown.stdout.count("(reused)") == 3
     assert len(pd.read_csv(sweep / "metrics.csv")) == 3
+
+
+def test_a_run_directory_holding_another_config_is_never_replaced(tmp_path):
+    run = tmp_path / "r"
+    assert dpexp("run", *SHORT, f"hydra.run.dir={run}").returncode == 0
+    before, record = _mtimes(run), (run / "metrics.json").read_text()
+    out = dpexp("run", *SHORT, f"hydra.run.dir={run}", "sim.seed=7")
+    assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1
+    assert "holds a finished run of another config (sim.seed: 0 there, 7 now)" in out.stderr
+    assert _mtimes(run) == before and (run / "metrics.json").read_text() == record
+    grid = tmp_path / "g"
+    assert dpexp("run", *SHORT, "grid=k2_scale", f"hydra.run.dir={grid}").returncode == 0
+    before = _mtimes(grid)
+    out = dpexp("run", *SHORT, "grid=k2_scale", f"hydra.run.dir={grid}", "controller=baseline")
+    assert out.returncode == 2 and "holds a finished run of another config" in out.stderr
+    assert _mtimes(grid) == before
