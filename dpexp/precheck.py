@@ -128,7 +128,6 @@ def _check_hydro(cfg) -> None:
     if not ship.hydro_file:
         return
     from dpexp.runner import hydro_db
-
     from dpexp.validation import ConfigError
 
     try:

@@ -287,7 +287,7 @@ RANGES: dict[str, Range] = {
     "controller.rho": Range(0.0, 1e15, "", "paper 1e3", open_low=True),
     "controller.gamma1": Range(0.0, 1e15, "", "paper 3e4", open_low=True),
     "controller.gamma2": Range(0.0, 1000.0, "", "paper 5e-8"),
-    "controller.delta_hat0": Range(0.0, 1e15, "", "paper 10", open_low=True),
+    "controller.delta_hat0": Range(0.0, 1e15, "N", "paper 10", open_low=True),
     "controller.tau": Range(-1e12, 1e12, "N, N, N m", "beyond any thruster"),
     # sim: durations up to ~116 days; positions and velocities also within max_position/max_velocity
     "sim.duration": Range(0.0, 1e7, "s", "a whole multiple of sim.dt", open_low=True),

@@ -45,7 +45,7 @@ class RunResult:
 
 
 def root_attributes(result: RunResult) -> dict:
-    """The root attributes of a run file (schema version 1 contract, DESIGN.md)."""
+    """The root attributes of a run file (schema version 1: the README's Outputs section)."""
     return {"schema_version": SCHEMA_VERSION, "dpexp_version": __version__, "config": result.config,
             "overrides": json.dumps(result.overrides), "seed": result.seed, "status": result.status,
             "created": datetime.now(timezone.utc).isoformat(timespec="seconds"), **result.attrs}

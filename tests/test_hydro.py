@@ -104,7 +104,7 @@ MSS_MATRICES = {  # (ship, mass option, damping option): (M, D) as in dpexp/conf
 
 @needs_mss
 @pytest.mark.parametrize("key", list(MSS_MATRICES), ids=lambda k: "-".join(k))
-def test_lf_matrices_match_physics_md(key: tuple[str, str, str], supply: HydroDB, semisub: HydroDB) -> None:
+def test_lf_matrices_match_mss_values(key: tuple[str, str, str], supply: HydroDB, semisub: HydroDB) -> None:
     db = {"supply": supply, "semisub": semisub}[key[0]]
     M, D = hydro.lf_matrices(db, mass=key[1], damping=key[2])
     M_ref, D_ref = (np.asarray(x, dtype=float) for x in MSS_MATRICES[key])
