@@ -80,9 +80,7 @@ def _grid(cfg: DictConfig, job_dir: Path, overrides: list[str]) -> list[dict]:
 
     from dpexp.batch import run_many
     from dpexp.faults import mark_started
-    from dpexp.store import config_text
-    from dpexp.sweep import clean_temporaries, grid_points, make_row, reusable
-    from dpexp.sweepdir import refuse_replacing
+    from dpexp.sweep import grid_points, make_row, reusable
     from dpexp.validation import validate
 
     points = grid_points(cfg)
@@ -95,17 +93,10 @@ def _grid(cfg: DictConfig, job_dir: Path, overrides: list[str]) -> list[dict]:
         rows.append(make_row(i, str(i), status, [*overrides, *points[i][0]], metrics))
         return rows[-1]
 
-    todo, texts, reused = [], {}, 0
-    for i, (_, point) in enumerate(points):
-        clean_temporaries(job_dir / str(i))
-        texts[i] = config_text(point)
-        old = reusable(job_dir / str(i), texts[i])
-        if old is None:
-            refuse_replacing(job_dir / str(i), texts[i])  # before any point runs
-            todo.append(i)
-        else:
-            row(i, *old)
-            reused += 1
+    todo, texts, found = _grid_todo(points, job_dir)
+    for i, old in found.items():
+        row(i, *old)
+    reused = len(found)
     table = _GridTable(job_dir, rows)
     with tqdm(total=len(todo), desc=f"dpexp grid {cfg.grid.name}", unit="run", delay=2.0,
               disable=None) as bar:  # no bar when stderr is not a terminal
@@ -121,6 +112,26 @@ def _grid(cfg: DictConfig, job_dir: Path, overrides: list[str]) -> list[dict]:
     print(f"dpexp: grid {cfg.grid.name}: {len(points)} runs {counts} ({reused} reused); "
           f"table {job_dir / 'metrics.csv'}")
     return sorted(rows, key=lambda r: r["job"])
+
+
+def _grid_todo(points: list, job_dir: Path) -> tuple[list[int], dict[int, str], dict[int, tuple]]:
+    """(points to run, every point's config text, (status, metrics) of the points reused). A point
+    directory holding another config's finished run stops the grid before any point runs."""
+    from dpexp.store import config_text
+    from dpexp.sweep import clean_temporaries, reusable
+    from dpexp.sweepdir import refuse_replacing
+
+    todo, texts, found = [], {}, {}
+    for i, (_, point) in enumerate(points):
+        clean_temporaries(job_dir / str(i))
+        texts[i] = config_text(point)
+        old = reusable(job_dir / str(i), texts[i])
+        if old is None:
+            refuse_replacing(job_dir / str(i), texts[i])
+            todo.append(i)
+        else:
+            found[i] = old
+    return todo, texts, found
 
 
 class _GridTable:

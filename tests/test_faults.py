@@ -245,7 +245,7 @@ def test_ctrl_c_in_a_run_and_in_a_grid_is_one_line_and_exit_130(tmp_path):
     assert (code, err) == (130, "dpexp: interrupted\n")
     assert not (run_dir / "run.h5").exists() and not list(tmp_path.rglob("*.tmp"))
     grid = tmp_path / "g"
-    code, err = interrupt(["run", "grid=k1_k2", "sim.duration=2000", f"hydra.run.dir={grid}"],
+    code, err = interrupt(["run", "grid=k1_k2", "sim.duration=10000", f"hydra.run.dir={grid}"],
                           lambda: len(list(grid.glob("*/run.h5"))) >= 3, tmp_path)
     assert (code, err) == (130, "dpexp: interrupted\n")
     assert not list(tmp_path.rglob("*.tmp"))
