@@ -117,3 +117,9 @@ def test_a_full_disk_fails_a_streamed_run_cleanly(tiny, mode):
     assert out.returncode == 1, (out.returncode, out.stderr[-500:])  # never a crash (-11)
     assert out.stdout.split() == ["28", str(tiny / "r" / "run.h5")]
     assert [p.name for p in (tiny / "r").iterdir()] == [".lock"] or not list((tiny / "r").iterdir())
+
+
+def test_the_budget_mirrors_the_engine_constants():
+    """dpexp.budget runs before the compiled loop is imported (the pre-check), so it keeps copies."""
+    assert (budget.BLOCK, budget.NOISE_CACHE_STEPS, budget.IN_FLIGHT) == (eng.BLOCK, eng.NOISE_CACHE_STEPS,
+                                                                           eng.AHEAD)
