@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import os
 import re
+import signal
 import sys
+import threading
 from pathlib import Path
 
 CONF_DIR = Path(__file__).resolve().parent / "conf"
@@ -142,6 +144,31 @@ def _report(args: list[str]) -> int:
     return report_main(args)
 
 
+_INTERRUPTED: list[bool] = []  # set by the SIGINT handler, even where Python swallows the interrupt
+
+
+def _on_sigint(signum, frame) -> None:
+    """Ctrl-C: remember it, then raise KeyboardInterrupt as Python's own handler does."""
+    _INTERRUPTED.append(True)
+    raise KeyboardInterrupt
+
+
+def _unraisable(info) -> None:
+    """Drop the "Exception ignored" report of a Ctrl-C that landed in a finaliser (main() still ends
+    the process as interrupted); anything else is reported as usual."""
+    if not isinstance(info.exc_value, KeyboardInterrupt):
+        sys.__unraisablehook__(info)
+
+
+def _interrupted() -> int:
+    from dpexp import faults
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # one Ctrl-C is enough: no second interrupt here
+    print("dpexp: interrupted", file=sys.stderr)
+    faults.clean_interrupted()
+    return faults.EXIT_INTERRUPTED
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``dpexp`` console script. Exit codes: 0 success; 2 bad input or an output
     location that cannot be written before anything starts; 1 a fault during a run; 130 Ctrl-C.
@@ -155,6 +182,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     cmd, rest = args[0], args[1:]
     commands = {"run": _run, "ship": _ship, "sweep": _sweep, "report": _report}
+    handlers = None
     saved = os.environ.get("HYDRA_FULL_ERROR")
     debug = saved == "1"
     os.environ["HYDRA_FULL_ERROR"] = "1"
@@ -169,14 +197,17 @@ def main(argv: list[str] | None = None) -> int:
             raise BadInputError(f"command: '{cmd}' is not known; allowed: {known}")
         if cmd == "run" and not any(a.split("=")[0] in _NO_CHECK for a in rest):
             faults.check_output(rest)
-        return commands[cmd](rest)
+        _INTERRUPTED.clear()
+        if threading.current_thread() is threading.main_thread():
+            handlers = (signal.signal(signal.SIGINT, _on_sigint), sys.unraisablehook)
+            sys.unraisablehook = _unraisable
+        code = commands[cmd](rest)
+        return _interrupted() if _INTERRUPTED else code
     except (BadInputError, faults.OutputError) as err:
         print(f"dpexp: error: {err}", file=sys.stderr)
         return faults.EXIT_UNUSABLE
     except KeyboardInterrupt:
-        print("dpexp: interrupted", file=sys.stderr)
-        faults.clean_interrupted()
-        return faults.EXIT_INTERRUPTED
+        return _interrupted()
     except Exception as err:  # noqa: BLE001 - anything else: one line, never a traceback
         if debug:
             raise
@@ -187,6 +218,9 @@ def main(argv: list[str] | None = None) -> int:
             return faults.EXIT_UNUSABLE
         return faults.EXIT_FAULT
     finally:
+        if handlers is not None:
+            signal.signal(signal.SIGINT, handlers[0])
+            sys.unraisablehook = handlers[1]
         if saved is None:
             os.environ.pop("HYDRA_FULL_ERROR", None)
         else:

@@ -103,28 +103,30 @@ class Writer:
             dcpl.set_deflate(4)
         did = h5d.create(self.fid, name.encode(), h5t.py_create(data.dtype, logical=True),
                          h5s.create_simple(data.shape), dcpl=dcpl, lcpl=self._lcpl)
-        try:
+        with self._closing(did):
             if data.size:
                 did.write(h5s.ALL, h5s.ALL, data)
             for key, value in attrs.items():
                 self.attr(did, key, value)
-        except BaseException:
-            self._abandon()
-            raise
-        finally:
-            did.close()
 
     def group(self, name: str, attrs: dict) -> None:
         """Group ``name`` with the given attributes."""
         gid = h5g.create(self.fid, name.encode(), lcpl=self._lcpl)
-        try:
+        with self._closing(gid):
             for key, value in attrs.items():
                 self.attr(gid, key, value)
+
+    @contextlib.contextmanager
+    def _closing(self, oid):
+        """Close the object id ``oid`` after the block; a failure inside first abandons the file's
+        descriptor (so neither this close nor the file's can fail half-way)."""
+        try:
+            yield
         except BaseException:
             self._abandon()
             raise
         finally:
-            gid.close()
+            oid.close()
 
 
 def abandon(fid) -> None:
