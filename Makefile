@@ -31,7 +31,7 @@ report: $(STAMP)  ## the paper's Table 1 and Figs. 1-2 into runs/report (runs wh
 	$(BIN)/dpexp report
 
 bench: $(STAMP)  ## the performance benchmark (writes runs/bench/bench.json)
-	$(BIN)/python -m dpexp.bench
+	$(BIN)/python -m dpexp.apps.bench
 
 lint: $(STAMP)  ## ruff
 	$(BIN)/ruff check .

@@ -36,11 +36,11 @@ class BadInputError(Exception):
 
 
 def _sweep_dir(overrides: list[str]) -> list[str]:
-    """The overrides of a multirun with its sweep directory fixed and checked (dpexp.sweepdir)."""
+    """The overrides of a multirun with its sweep directory fixed and checked (dpexp.apps.sweepdir)."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    from dpexp import sweepdir
-    from dpexp.precheck import _expand
+    from dpexp.apps import sweepdir
+    from dpexp.apps.precheck import _expand
 
     parsed = OverridesParser.create().parse_overrides(overrides)
     fixed = [o.input_line for o in parsed if not o.is_sweep_override()]
@@ -50,7 +50,7 @@ def _sweep_dir(overrides: list[str]) -> list[str]:
 def _run(args: list[str]) -> int:
     multirun = "-m" in args or "--multirun" in args
     if not any(a.split("=")[0] in _NO_CHECK for a in args):
-        from dpexp.precheck import PrecheckError, check_overrides
+        from dpexp.apps.precheck import PrecheckError, check_overrides
 
         overrides = [a for a in args if not a.startswith("-")]
         try:
@@ -63,7 +63,7 @@ def _run(args: list[str]) -> int:
     if multirun:  # one BLAS/OpenMP thread per worker process
         for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
             os.environ.setdefault(var, "1")
-    from dpexp.app import hydra_main
+    from dpexp.apps.app import hydra_main
 
     sys.argv = ["dpexp", *args]
     hydra_main()
@@ -82,9 +82,9 @@ def _ship(args: list[str]) -> int:
     imp.add_argument("--out", type=Path, default=Path("conf") / "ship",
                      help="directory for NAME.yaml (default: ./conf/ship)")
     ns = parser.parse_args(args)
-    from dpexp.hydro import load_mss
-    from dpexp.mss_file import HydroFileError
-    from dpexp.ship_import import builtin_ships, out_problem, path_problem, write_ship_config
+    from dpexp.apps.ship_import import builtin_ships, out_problem, path_problem, write_ship_config
+    from dpexp.physics.hydro import load_mss
+    from dpexp.physics.mss_file import HydroFileError
 
     problem = path_problem(ns.path)
     if problem:
@@ -125,7 +125,7 @@ def _ship(args: list[str]) -> int:
 def _sweep(args: list[str]) -> int:
     if len(args) != 2 or args[0] != "collect":
         raise BadInputError("usage: dpexp sweep collect DIR")
-    from dpexp.sweep import collect
+    from dpexp.apps.sweep import collect
 
     try:
         path = collect(args[1])
@@ -139,7 +139,7 @@ def _sweep(args: list[str]) -> int:
 
 
 def _report(args: list[str]) -> int:
-    from dpexp.report.main import main as report_main
+    from dpexp.apps.report.main import main as report_main
 
     return report_main(args)
 
@@ -161,7 +161,7 @@ def _unraisable(info) -> None:
 
 
 def _interrupted() -> int:
-    from dpexp import faults
+    from dpexp.io import faults
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # one Ctrl-C is enough: no second interrupt here
     print("dpexp: interrupted", file=sys.stderr)
@@ -174,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
     location that cannot be written before anything starts; 1 a fault during a run; 130 Ctrl-C.
     Each failure is one line on stderr, never a traceback (the user's own HYDRA_FULL_ERROR=1 shows
     one): Hydra is told to raise its errors here instead of printing them."""
-    from dpexp import faults
+    from dpexp.io import faults
 
     args = sys.argv[1:] if argv is None else list(argv)
     if not args or args[0] in ("-h", "--help", "help"):
@@ -188,7 +188,7 @@ def main(argv: list[str] | None = None) -> int:
     os.environ["HYDRA_FULL_ERROR"] = "1"
     try:
         if cmd == "version":
-            from dpexp import __version__
+            from dpexp._version import __version__
 
             print(__version__)
             return 0
@@ -196,7 +196,9 @@ def main(argv: list[str] | None = None) -> int:
             known = ", ".join([*commands, "version"])
             raise BadInputError(f"command: '{cmd}' is not known; allowed: {known}")
         if cmd == "run" and not any(a.split("=")[0] in _NO_CHECK for a in rest):
-            faults.check_output(rest)
+            from dpexp.apps.precheck import check_output
+
+            check_output(rest)
         _INTERRUPTED.clear()
         if threading.current_thread() is threading.main_thread():
             handlers = (signal.signal(signal.SIGINT, _on_sigint), sys.unraisablehook)

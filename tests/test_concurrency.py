@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from dpexp.atomic import LOCK, atomic_write, locked, machine_token, owner_gone, temporary_name
-from dpexp.sweep import clean_temporaries, update_table
+from dpexp.apps.sweep import clean_temporaries, update_table
+from dpexp.io.atomic import LOCK, atomic_write, locked, machine_token, owner_gone, temporary_name
 
 
 def test_a_temporary_names_its_owner_and_only_a_dead_owners_is_removed(tmp_path):
@@ -46,7 +46,7 @@ def test_another_process_cleaning_never_removes_a_temporary_being_written(tmp_pa
 
     def write(tmp: Path) -> None:
         tmp.write_text("partial")
-        code = ("import sys; from pathlib import Path; from dpexp.sweep import clean_temporaries; "
+        code = ("import sys; from pathlib import Path; from dpexp.apps.sweep import clean_temporaries; "
                 "print(clean_temporaries(Path(sys.argv[1])))")
         seen.append(subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True,
                                    text=True, check=True).stdout.strip())
@@ -73,7 +73,7 @@ def test_the_lock_excludes_other_threads_and_may_be_taken_again_by_its_holder(tm
 
 
 def test_concurrent_table_updates_lose_no_row(tmp_path):
-    code = ("import sys; from pathlib import Path; from dpexp.sweep import make_row, update_table\n"
+    code = ("import sys; from pathlib import Path; from dpexp.apps.sweep import make_row, update_table\n"
             "for j in range(int(sys.argv[2]), 40, 2):\n"
             "    update_table(Path(sys.argv[1]), make_row(j, str(j), 'ok', [f'x={j}'], {'m': j}))\n")
     procs = [subprocess.Popen([sys.executable, "-c", code, str(tmp_path), str(k)]) for k in (0, 1)]

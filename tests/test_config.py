@@ -7,7 +7,7 @@ import pytest
 
 from dpexp import compose
 from dpexp.cli import main
-from dpexp.validation import ConfigError, validate
+from dpexp.config.validation import ConfigError, validate
 
 CONF = Path(__file__).resolve().parents[1] / "dpexp" / "conf"
 GROUPS = ["ship", "sea", "sensors", "controller", "sim", "grid"]
@@ -104,7 +104,7 @@ def test_import_mss_refuses_bad_names_and_overwrites(name, why, mss_dir, tmp_pat
     assert sorted(p.name for p in tmp_path.rglob("*")) == ["mine.yaml", "ship"]
 
 
-# ---------------------------------------------------------------- documented ranges (dpexp.schema.RANGES)
+# --------------------------------------------------------- documented ranges (dpexp.config.schema.RANGES)
 
 def _numeric_fields(schema: type, prefix: str):
     """Dotted names of every numeric field (int, float, their lists, the M and D matrices) of a schema."""
@@ -121,7 +121,7 @@ def _numeric_fields(schema: type, prefix: str):
 
 
 def test_every_numeric_field_has_a_documented_range():
-    from dpexp.schema import CONTROLLERS, GROUPS, RANGES
+    from dpexp.config.schema import CONTROLLERS, GROUPS, RANGES
 
     keys = {k for g, s in GROUPS.items() for k in _numeric_fields(s, g)}
     keys |= {k for s in CONTROLLERS.values() for k in _numeric_fields(s, "controller")}
@@ -161,8 +161,8 @@ HOSTILE = [
 @pytest.mark.parametrize("override", HOSTILE)
 def test_hostile_value_is_one_line_naming_the_field(override):
     """Through the pre-check's own composition (one shared cache: about 1 ms per case)."""
-    from dpexp.jobconfig import job_config
-    from dpexp.precheck import _parser
+    from dpexp.apps.jobconfig import job_config
+    from dpexp.apps.precheck import _parser
 
     if not _JOBS:
         _JOBS.update(parser=_parser(), cache={})
@@ -215,7 +215,7 @@ def test_validate_never_raises_anything_but_config_error(path, value):
 # ---------------------------------------------------------------- the pre-check sees what Hydra runs
 
 def test_a_command_line_sweep_wins_over_the_sweep_file():
-    from dpexp.precheck import PrecheckError, _expand, check_overrides
+    from dpexp.apps.precheck import PrecheckError, _expand, check_overrides
 
     jobs = _expand(["+sweep=k2_scale", "controller.K2_scale=0.5,1", "sim.duration=1"])
     assert [j[0] for j in jobs] == ["controller.K2_scale=0.5", "controller.K2_scale=1"]
@@ -243,7 +243,7 @@ def test_a_command_line_sweep_wins_over_the_sweep_file():
     (["hydra.run.dir=${nope}"], False, "hydra.run.dir"), (["ship=glob(titanic*)"], True, "ship"),
 ])
 def test_precheck_refuses_with_one_line(overrides, multirun, field):
-    from dpexp.precheck import PrecheckError, check_overrides
+    from dpexp.apps.precheck import PrecheckError, check_overrides
 
     with pytest.raises(PrecheckError) as err:
         check_overrides(overrides, multirun)
@@ -255,7 +255,7 @@ def test_precheck_refuses_with_one_line(overrides, multirun, field):
     ["paths.runs=${hydra:runtime.cwd}/runs"], ["grid=k2_scale", "grid.params={controller.K2_scale:[1,2]}"],
 ])
 def test_precheck_accepts_what_hydra_accepts(overrides):
-    from dpexp.precheck import check_overrides
+    from dpexp.apps.precheck import check_overrides
 
     assert check_overrides(overrides, False) == 1
 
@@ -268,7 +268,7 @@ def test_precheck_accepts_what_hydra_accepts(overrides):
     ("report.out=", "report.out"), ("report.out=FILE", "report.out"), ("report.out=FILE/sub", "report.out"),
 ])
 def test_bad_report_arguments_are_one_line_and_write_nothing(arg, field, tmp_path, capsys):
-    from dpexp.report.main import main as report_main
+    from dpexp.apps.report.main import main as report_main
 
     (tmp_path / "f").write_text("x")
     arg = arg.replace("FILE", str(tmp_path / "f"))

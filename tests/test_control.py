@@ -4,13 +4,13 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dpexp.api import compose
+from dpexp.apps.api import compose
+from dpexp.config.validation import validate
+from dpexp.control.kernels import law
 from dpexp.control.proposed import NNLaw, backstep, update
 from dpexp.control.rbf import rbf_centers
-from dpexp.kernels import law
-from dpexp.layout import CONTROL, SCRATCH, STATE, state_tail
-from dpexp.problem import controller_vector
-from dpexp.validation import validate
+from dpexp.core.problem import controller_vector
+from dpexp.numerics.layout import CONTROL, SCRATCH, STATE, state_tail
 
 K1 = np.array([1.2e-2, 1.5e-2, 2.0e-2])
 K2 = np.array([2e6, 2e6, 2e9])
@@ -88,7 +88,7 @@ def test_compiled_laws_match_numpy(state):
 def test_alpha1_dot_matches_finite_difference(state):
     """alpha1_dot (eq. 14) is the time derivative of alpha1 along eta_dot = J nu, nu held."""
     eta, nu = np.array(state[:3]), np.array(state[3:6])
-    from dpexp.vessel import rotation
+    from dpexp.physics.vessel import rotation
 
     h = 1e-5
     eta_dot = rotation(eta[2]) @ nu
@@ -115,8 +115,8 @@ def test_dead_zone_freezes_theta_only_inside_the_zone():
 def test_factorised_and_generic_rbf_match_numpy(s):
     """kernels.rbf: the factorised path (linspace centres, one width) and the generic sum against
     control.rbf.rbf (Hu et al. 2019, eq. 6), and the guard that falls back for huge arguments."""
+    from dpexp.control.kernels import rbf
     from dpexp.control.rbf import rbf as rbf_np
-    from dpexp.kernels import rbf
 
     ctl, centers, widths = controller_vector(validate(compose([])).controller)
     assert CONTROL.get(ctl, "rbf_fast")[0] == 1.0
@@ -133,7 +133,7 @@ def test_factorised_and_generic_rbf_match_numpy(s):
 
 def test_rbf_layout_detection():
     """Non-linspace centres or unequal widths use the generic path."""
-    from dpexp.problem import rbf_fields
+    from dpexp.core.problem import rbf_fields
 
     centers = rbf_centers([-1] * 6, [1] * 6, 5)
     assert rbf_fields(centers, np.full(5, 2.0))["rbf_fast"] == 1.0

@@ -7,7 +7,7 @@ from scipy.linalg import expm
 
 from dpexp import compose, simulate
 from dpexp.control.rbf import rbf
-from dpexp.vessel import rotation
+from dpexp.physics.vessel import rotation
 
 OPEN = ["ship=supply76", "sea=calm", "sensors=ideal", "controller=open_loop"]
 
@@ -161,7 +161,7 @@ def test_logging_is_decimated_and_aligned(dt):
 def test_borrow_is_a_view_of_the_same_memory_and_refuses_strided_arrays():
     from numba import njit
 
-    from dpexp.borrow import borrow
+    from dpexp.numerics.borrow import borrow
 
     @njit
     def scale_borrowed(a, f):
@@ -184,15 +184,17 @@ def test_compiled_loop_cache_is_keyed_on_every_kernel_source():
     import hashlib
     from pathlib import Path
 
-    from dpexp import loop
+    from dpexp.core import loop
 
     assert loop.CACHE_KEYED
     names = sorted(Path(m.__file__).name for m in loop.KERNEL_MODULES)
     assert names == ["borrow.py", "kernels.py", "kernels_waves.py", "layout.py", "loop.py"]
     digest = hashlib.sha256(b"".join(Path(m.__file__).read_bytes() for m in loop.KERNEL_MODULES)).hexdigest()
     assert loop.run_block._cache._cache_file._source_stamp == digest
-    # the kernels read their offsets from dpexp.layout: their own caches cover it too
-    from dpexp import kernels, kernels_waves, layout
+    # the kernels read their offsets from dpexp.numerics.layout: their own caches cover it too
+    from dpexp.control import kernels
+    from dpexp.numerics import layout
+    from dpexp.physics import kernels_waves
 
     assert kernels.CACHE_KEYED and kernels_waves.CACHE_KEYED
     sources = b"".join(Path(m.__file__).read_bytes() for m in (kernels_waves, layout))
@@ -202,7 +204,7 @@ def test_compiled_loop_cache_is_keyed_on_every_kernel_source():
 
 def test_cached_run_noise_equals_the_per_block_draws(monkeypatch):
     """Short runs take their noise from one cached draw, long ones draw per block: the same numbers."""
-    from dpexp import engine as eng
+    from dpexp.core import engine as eng
 
     n = 2 * eng.BLOCK + 123
     blocks = list(eng.noise_blocks(7, n))
@@ -221,7 +223,7 @@ def test_cached_run_noise_equals_the_per_block_draws(monkeypatch):
 def test_stage_heading_trigonometry_by_angle_sum_matches_direct_evaluation():
     """loop._cos_sin: cos, sin of a stage's psi from the step's by the angle sum and a series for the
     increment (|d| < 0.01 rad), directly beyond; both within a few ulps of numpy."""
-    from dpexp.loop import _cos_sin
+    from dpexp.core.loop import _cos_sin
 
     rng = np.random.default_rng(5)
     for psi0 in rng.uniform(-4.0, 4.0, 50):

@@ -9,11 +9,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dpexp import compose, simulate
-from dpexp.environment.wind import BLENDERMANN, wind_force
-from dpexp.kernels import environment_loads
-from dpexp.layout import PLANT, SCRATCH, STATE
-from dpexp.problem import build_problem
-from dpexp.validation import validate
+from dpexp.config.validation import validate
+from dpexp.control.kernels import environment_loads
+from dpexp.core.problem import build_problem
+from dpexp.numerics.layout import PLANT, SCRATCH, STATE
+from dpexp.physics.wind import BLENDERMANN, wind_force
 
 AT_REST = ["sim.eta0=[0,0,0]", "sim.duration=1", "sensors=ideal", "sea.waves.enabled=false",
            "sea.bias.enabled=false", "controller=open_loop"]
@@ -94,7 +94,7 @@ def test_ship_matrices_from_the_mss_file(mss_dir):
 
 def test_crossflow_drag_is_odd_and_matches_its_integral():
     """Pure sway: Y = -0.5 rho T C_D L |v| v exactly, N = 0 by symmetry; pure yaw: Y = 0, N odd in r."""
-    from dpexp.environment.current import RHO_WATER, crossflow_drag
+    from dpexp.physics.current import RHO_WATER, crossflow_drag
 
     L, B, T, cd = 82.8, 19.2, 6.0, 0.7
     f = crossflow_drag(np.array([0.0, 0.3, 0.0]), L, B, T, cd)
@@ -111,7 +111,7 @@ def test_crossflow_drag_is_odd_and_matches_its_integral():
 @given(u=st.floats(-2, 2, **finite), v=st.floats(-2, 2, **finite), r=st.floats(-0.05, 0.05, **finite),
        psi=st.floats(-np.pi, np.pi, **finite))
 def test_compiled_crossflow_equals_the_numpy_model(u, v, r, psi):
-    from dpexp.environment.current import crossflow_drag, relative_velocity
+    from dpexp.physics.current import crossflow_drag, relative_velocity
 
     cfg = _CROSSFLOW[0]
     prob = _CROSSFLOW[1]

@@ -16,8 +16,8 @@ import pandas as pd
 import pytest
 from h5py import h5f
 
-from dpexp import h5writer
-from dpexp.store import RunResult, load_run, write_run
+from dpexp.io import h5writer
+from dpexp.io.store import RunResult, load_run, write_run
 
 ROOT = Path(__file__).resolve().parents[1]
 SHORT = ["sim.duration=20", "sim.log_dt=1"]
@@ -51,7 +51,7 @@ class _Proxy:
 
 
 def install_fault(k: int, error: BaseException | None = None) -> dict:
-    """Make the k-th dataset or attribute write of dpexp.h5writer raise ``error`` (ENOSPC by
+    """Make the k-th dataset or attribute write of dpexp.io.h5writer raise ``error`` (ENOSPC by
     default); returns the counter (how many writes were seen). Also used by the subprocesses below."""
     counter = {"n": 0, "k": k, "error": error or OSError(errno.ENOSPC, "No space left on device")}
     real_d, real_a = _REAL
@@ -190,8 +190,8 @@ HDF5_FAULTS = """
 import os, sys
 from pathlib import Path
 import numpy as np
-from dpexp import h5writer
-from dpexp.store import RunResult, write_run
+from dpexp.io import h5writer
+from dpexp.io.store import RunResult, write_run
 h5writer._FALLOCATE = None  # no reservation: the disk fills inside HDF5's own writes
 mnt = Path(sys.argv[1])
 sig = {"time": np.arange(20000.0), "eta": np.ones((20000, 3)), "nu": np.ones((20000, 3))}

@@ -24,9 +24,9 @@ from hypothesis import strategies as st
 from omegaconf import OmegaConf
 
 from dpexp import compose
-from dpexp.precheck import PrecheckError, _grid_size
-from dpexp.schema import RANGES
-from dpexp.validation import ConfigError, range_of, range_text, validate
+from dpexp.apps.precheck import PrecheckError, _grid_size
+from dpexp.config.schema import RANGES
+from dpexp.config.validation import ConfigError, range_of, range_text, validate
 
 BASES = {name: OmegaConf.to_container(compose(ov), resolve=True) for name, ov in {
     "proposed": [], "baseline": ["controller=baseline"], "open_loop": ["controller=open_loop"],
@@ -108,7 +108,8 @@ def _clean_refusal(err: Exception, places: list[tuple]) -> None:
 
 def _runs(typed, run_dir: Path) -> str:
     """The numeric problem, a few integration steps, metrics and the run file: no exception."""
-    from dpexp import engine, runner
+    from dpexp.apps import runner
+    from dpexp.core import engine
 
     eff, prob = runner.prepare(typed)
     prob = replace(prob, n_steps=min(prob.n_steps, 20))
@@ -132,7 +133,7 @@ def test_hostile_configs_are_refused_in_one_line_or_run(run_dir, case):
         typed = validate(cfg)
         if typed.grid is not None:
             _grid_size(cfg)  # every point validated, as the pre-check does
-            from dpexp.sweep import grid_points
+            from dpexp.apps.sweep import grid_points
 
             typed = validate(grid_points(OmegaConf.create(cfg))[0][1])
     except (ConfigError, PrecheckError) as err:

@@ -1,4 +1,5 @@
-"""Tests of dpexp.hydro: MSS importer, defect correction, LF matrices, RAO/drift lookup, ship config export.
+"""Tests of dpexp.physics.hydro: MSS importer, defect correction, LF matrices, RAO/drift lookup, ship config
+export.
 
 The MSS vessel files are read from tests.conftest.MSS_DIR (never copied into the repo); tests that need them
 skip when that folder is absent. The expected 3x3 matrices are those of MSS supply.mat and semisub.mat (commit
@@ -17,8 +18,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dpexp import hydro, ship_import
-from dpexp.hydro import HydroDB
+from dpexp.apps import ship_import
+from dpexp.physics import hydro
+from dpexp.physics.hydro import HydroDB
 
 
 def _mss_dir() -> Path:

@@ -4,7 +4,7 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from dpexp.vessel import rotation, rotation_T_dpsi, wrap
+from dpexp.physics.vessel import rotation, rotation_T_dpsi, wrap
 
 angles = st.floats(-50.0, 50.0, allow_nan=False)
 

@@ -1,5 +1,5 @@
-"""The declared layouts (dpexp.layout): no gap or overlap, the packers' sizes and contents by name, every
-log column written by the compiled logger and the numpy reference, and every logged signal named with
+"""The declared layouts (dpexp.numerics.layout): no gap or overlap, the packers' sizes and contents by name,
+every log column written by the compiled logger and the numpy reference, and every logged signal named with
 units."""
 
 from __future__ import annotations
@@ -7,9 +7,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dpexp import compose, kernels, kernels_waves, loop
-from dpexp import engine as eng
-from dpexp.layout import (
+from dpexp import compose
+from dpexp.apps.runner import UNITS, _signals, prepare, wave_field
+from dpexp.config.validation import validate
+from dpexp.control import kernels
+from dpexp.core import engine as eng
+from dpexp.core import loop
+from dpexp.core.problem import build_problem, controller_vector, memory_arrays, plant_vector
+from dpexp.numerics.layout import (
     CONTROL,
     LAYOUTS,
     LOG,
@@ -23,9 +28,7 @@ from dpexp.layout import (
     Layout,
     state_tail,
 )
-from dpexp.problem import build_problem, controller_vector, memory_arrays, plant_vector
-from dpexp.runner import UNITS, _signals, prepare, wave_field
-from dpexp.validation import validate
+from dpexp.physics import kernels_waves
 from tests.conftest import MSS_DIR
 
 ALL_ON = ["sea=state3", "sensors=paper", "ship.crossflow=true", "sim.duration=2", "sim.log_dt=0.5"]
@@ -113,7 +116,7 @@ def test_packers_produce_the_declared_sizes_and_named_contents(law):
 def test_memory_index_and_state_sizes_with_fluid_memory():
     if not (MSS_DIR / "supply.mat").is_file():
         pytest.skip(f"MSS vessel files not found in {MSS_DIR}")
-    from dpexp.runner import hydro_db
+    from dpexp.apps.runner import hydro_db
 
     cfg = validate(compose([f"ship.hydro_file={MSS_DIR / 'supply.mat'}", "ship.fluid_memory=true",
                             "ship.matrices=memory", "sim.duration=1"]))
@@ -130,7 +133,7 @@ def test_memory_index_and_state_sizes_with_fluid_memory():
 def test_every_log_column_is_written_and_every_logged_signal_has_a_name_and_units():
     """The log starts as NaN: after a short run with every part modelled, no column may be left NaN, in
     the engine or in the numpy reference; every field of LOG and every signal of a run has units."""
-    from dpexp.reference import integrate_reference
+    from dpexp.core.reference import integrate_reference
 
     cfg, prob = prepare(validate(compose(ALL_ON)))
     traj = eng.integrate(prob)
@@ -151,6 +154,6 @@ def test_every_log_column_is_written_and_every_logged_signal_has_a_name_and_unit
 
 def test_delta_hat_is_in_newtons():
     """h_r = -z2 delta_hat^2 / (delta_hat ||z2|| + rho) is a force (eq. 24): delta_hat is in N."""
-    from dpexp.metrics import UNITS as METRIC_UNITS
+    from dpexp.core.metrics import UNITS as METRIC_UNITS
 
     assert UNITS["controller/delta_hat"] == "N" and METRIC_UNITS["delta_hat_final"] == "N"

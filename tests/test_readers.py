@@ -13,9 +13,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from dpexp import sweep
+from dpexp.apps import sweep
 from dpexp.cli import main
-from dpexp.store import RunFileError, RunResult, load_run, read_summary, write_metrics, write_run
+from dpexp.io.store import RunFileError, RunResult, load_run, read_summary, write_metrics, write_run
 
 
 def _result(status: str = "ok", k2: float = 1.0, config: str = "a: 1\n", inputs: dict | None = None
@@ -163,8 +163,8 @@ def test_report_sweep_out_under_a_file_is_one_line(tmp_path, capsys) -> None:
 
 
 def test_report_reruns_an_unreadable_case(tmp_path, capsys) -> None:
-    from dpexp.report import cases
-    from dpexp.report.main import _load
+    from dpexp.apps.report import cases
+    from dpexp.apps.report.main import _load
 
     jobs = [cases.Job(c, 0, [], "a: 1\n", tmp_path / c.key / "run.h5") for c in cases.CASES]
     for job in jobs:
@@ -185,7 +185,7 @@ def _resolved(hydro: Path, memory: bool = False) -> str:
 
 
 def test_reusable_compares_the_content_of_the_input_files(tmp_path, mss_dir, capsys) -> None:
-    from dpexp.mss_file import file_sha256
+    from dpexp.physics.mss_file import file_sha256
 
     hydro = tmp_path / "ship.mat"
     shutil.copy(mss_dir / "supply.mat", hydro)
@@ -207,7 +207,7 @@ def test_reusable_compares_the_content_of_the_input_files(tmp_path, mss_dir, cap
 
 
 def test_fluid_memory_fit_is_an_input_and_hashes_are_cached(tmp_path, mss_dir, monkeypatch) -> None:
-    from dpexp import mss_file
+    from dpexp.physics import mss_file
 
     for name in ("supply.mat", "supplyABC.mat"):
         shutil.copy(mss_dir / name, tmp_path / name)
@@ -224,7 +224,7 @@ def test_fluid_memory_fit_is_an_input_and_hashes_are_cached(tmp_path, mss_dir, m
 
 
 def test_hydro_cache_reads_a_file_changed_in_place(tmp_path, mss_dir) -> None:
-    from dpexp.runner import hydro_db
+    from dpexp.apps.runner import hydro_db
 
     hydro = tmp_path / "ship.mat"
     shutil.copy(mss_dir / "supply.mat", hydro)
@@ -312,7 +312,7 @@ def test_import_mss_refuses_non_finite_or_non_positive_values(edit, field, tmp_p
 
 
 def test_import_mss_never_replaces_a_built_in_ship(tmp_path, mss_dir, capsys, monkeypatch) -> None:
-    from dpexp.ship_import import SHIP_DIR, builtin_ships
+    from dpexp.apps.ship_import import SHIP_DIR, builtin_ships
 
     assert {"supply", "semisub", "supply76"} <= set(builtin_ships())
     before = {p: p.read_bytes() for p in SHIP_DIR.glob("*.yaml")}
@@ -328,7 +328,7 @@ def test_import_mss_never_replaces_a_built_in_ship(tmp_path, mss_dir, capsys, mo
 
 
 def test_import_mss_unusable_out_is_one_line(tmp_path, mss_dir, capsys, monkeypatch) -> None:
-    from dpexp import ship_import
+    from dpexp.apps import ship_import
 
     src = str(mss_dir / "supply.mat")
     (tmp_path / "file").write_text("x")
@@ -371,7 +371,7 @@ def _damaged_hydro(tmp_path: Path, mss_dir: Path) -> dict[str, tuple[Path, bool]
 
 def test_simulate_on_a_damaged_hydro_file_raises_config_error(tmp_path, mss_dir) -> None:
     import dpexp
-    from dpexp.validation import ConfigError
+    from dpexp.config.validation import ConfigError
 
     for name, (path, memory) in _damaged_hydro(tmp_path, mss_dir).items():
         cfg = dpexp.compose(["sim.duration=5", "sea=state3", f"ship.hydro_file={path}",
@@ -399,8 +399,8 @@ def _text_table(v) -> None:
                                               (_short_grid, "vessel.motionRAO.amp{1} has shape 10x36"),
                                               (_text_table, "vessel.MRB is missing or not numeric")])
 def test_load_mss_names_the_bad_field(edit, needle, tmp_path, mss_dir) -> None:
-    from dpexp.hydro import load_mss
-    from dpexp.mss_file import HydroFileError
+    from dpexp.physics.hydro import load_mss
+    from dpexp.physics.mss_file import HydroFileError
 
     path = _edit_mat(mss_dir / "supply.mat", tmp_path / "bad.mat", edit)
     with pytest.raises(HydroFileError, match=r"^" + str(path).replace(".", r"\.")) as info:
@@ -410,8 +410,8 @@ def test_load_mss_names_the_bad_field(edit, needle, tmp_path, mss_dir) -> None:
 
 def test_wave_field_cache_follows_the_hydro_file_content(tmp_path, mss_dir) -> None:
     import dpexp
-    from dpexp import runner
-    from dpexp.validation import validate
+    from dpexp.apps import runner
+    from dpexp.config.validation import validate
 
     hydro = tmp_path / "ship.mat"
     shutil.copy(mss_dir / "supply.mat", hydro)

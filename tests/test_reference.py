@@ -1,4 +1,4 @@
-"""The compiled engine against the plain numpy reference loop (dpexp.reference) on 100 s runs.
+"""The compiled engine against the plain numpy reference loop (dpexp.core.reference) on 100 s runs.
 
 Agreement is norm-wise per logged signal column: ||engine - reference|| / ||reference|| <= 1e-9 (a column
 that is identically zero in the reference must be zero in the engine to 1e-9 of the run's scale).
@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from dpexp import compose
-from dpexp import engine as eng
-from dpexp.problem import build_problem
-from dpexp.reference import integrate_reference
-from dpexp.runner import wave_field
-from dpexp.validation import validate
+from dpexp.apps.runner import wave_field
+from dpexp.config.validation import validate
+from dpexp.core import engine as eng
+from dpexp.core.problem import build_problem
+from dpexp.core.reference import integrate_reference
 from tests.conftest import MSS_DIR
 
 MSS = MSS_DIR
@@ -83,7 +83,7 @@ def test_engine_agrees_with_numpy_reference_with_fluid_memory(matrices):
     """The fluid-memory states (supply's *ABC.mat fit) in both implementations."""
     if not (MSS / "supply.mat").is_file():
         pytest.skip(f"MSS vessel files not found in {MSS}")
-    from dpexp.runner import prepare
+    from dpexp.apps.runner import prepare
 
     cfg = validate(compose([*FULL, f"ship.hydro_file={MSS / 'supply.mat'}", "ship.fluid_memory=true",
                             f"ship.matrices={matrices}"]))
@@ -94,6 +94,6 @@ def test_engine_agrees_with_numpy_reference_with_fluid_memory(matrices):
 
 
 def _memory(cfg):
-    from dpexp.hydro import load_mss
+    from dpexp.physics.hydro import load_mss
 
     return load_mss(cfg.ship.hydro_file).fluid_memory

@@ -11,8 +11,8 @@ import h5py
 import numpy as np
 import pytest
 
-from dpexp.report import cases, figures, sweep_plots, table1
-from dpexp.report.main import main, run_report
+from dpexp.apps.report import cases, figures, sweep_plots, table1
+from dpexp.apps.report.main import main, run_report
 
 DURATION = 60.0  # s: short runs (the settling time is NaN at this horizon, which the table must show)
 
@@ -217,8 +217,8 @@ def test_full_horizon_report_states_the_known_differences(tmp_path: Path) -> Non
     about the paper")."""
     run_report(tmp_path, cases.DEFAULT_DURATION, 1, progress=False)
     rows = _csv(tmp_path / "table1.csv")
-    from dpexp.report.cases import kinematic_bound
-    from dpexp.store import load_run
+    from dpexp.apps.report.cases import kinematic_bound
+    from dpexp.io.store import load_run
 
     bound, _ = kinematic_bound(load_run(tmp_path / "proposed_example1").config)
     assert bound == pytest.approx(math.log(20 / 3) / 0.012)

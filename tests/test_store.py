@@ -4,7 +4,7 @@ import h5py
 import numpy as np
 import pytest
 
-from dpexp.store import RunResult, load_run, write_run
+from dpexp.io.store import RunResult, load_run, write_run
 
 
 def sample() -> RunResult:
@@ -48,7 +48,7 @@ def test_other_schema_versions_are_refused(tmp_path):
 
 
 def test_a_file_larger_than_memory_is_refused_before_reading(tmp_path):
-    from dpexp.store import RunFileError
+    from dpexp.io.store import RunFileError
 
     path = write_run(tmp_path / "run.h5", sample())
     with h5py.File(path, "r+") as f:  # 240 GB of unwritten chunks: a tiny file that would fill memory

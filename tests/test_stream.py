@@ -9,11 +9,12 @@ import h5py
 import numpy as np
 import pytest
 
-from dpexp import budget, compose
-from dpexp import engine as eng
-from dpexp.runner import prepare, run_job
-from dpexp.store import load_run
-from dpexp.validation import ConfigError, validate
+from dpexp import compose
+from dpexp.apps.runner import prepare, run_job
+from dpexp.config import budget
+from dpexp.config.validation import ConfigError, validate
+from dpexp.core import engine as eng
+from dpexp.io.store import load_run
 
 
 def _cfg(*extra):
@@ -97,11 +98,13 @@ def test_a_streamed_run_is_bounded_where_the_whole_log_would_not_be():
 STREAM_FILL = """
 import sys
 from pathlib import Path
-from dpexp import budget, compose, stream
+from dpexp.config import budget
+from dpexp import compose
+from dpexp.apps import stream
 budget.STREAM_BYTES = 0
 if sys.argv[2] == "no-reserve":
     stream.reserve = lambda fd, n: None  # a file system that cannot reserve: HDF5 meets the full disk
-from dpexp.runner import run_job
+from dpexp.apps.runner import run_job
 try:
     run_job(compose(["sim.duration=1000", "sim.log_dt=0.05"]), Path(sys.argv[1]), [], False)
 except OSError as err:
@@ -120,6 +123,6 @@ def test_a_full_disk_fails_a_streamed_run_cleanly(tiny, mode):
 
 
 def test_the_budget_mirrors_the_engine_constants():
-    """dpexp.budget runs before the compiled loop is imported (the pre-check), so it keeps copies."""
+    """dpexp.config.budget runs before the compiled loop is imported (the pre-check), so it keeps copies."""
     assert (budget.BLOCK, budget.NOISE_CACHE_STEPS, budget.IN_FLIGHT) == (eng.BLOCK, eng.NOISE_CACHE_STEPS,
                                                                            eng.AHEAD)

@@ -10,8 +10,8 @@ import h5py
 import pandas as pd
 import pytest
 
+from dpexp.apps.sweep import collect
 from dpexp.cli import main
-from dpexp.sweep import collect
 
 SHORT = ["sim.duration=20", "sim.log_dt=1"]
 

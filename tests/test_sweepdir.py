@@ -4,8 +4,8 @@ import json
 
 import pandas as pd
 
+from dpexp.apps.sweepdir import fixed_tag
 from dpexp.cli import main
-from dpexp.sweepdir import fixed_tag
 from tests.test_sweep import SHORT, dpexp
 
 

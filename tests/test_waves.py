@@ -1,4 +1,4 @@
-"""Tests of dpexp.environment.waves and dpexp.environment.wave_response."""
+"""Tests of dpexp.physics.waves and dpexp.physics.wave_response."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from dpexp.environment.wave_field import (
+from dpexp.physics.wave_field import (
     WaveField,
     heading_grid,
     mean_drift,
@@ -21,8 +21,8 @@ from dpexp.environment.wave_field import (
     wave_frequency_motion,
     wave_frequency_velocity,
 )
-from dpexp.environment.wave_response import box_rao, builtin_wave_field, wall_drift_coefficients
-from dpexp.environment.waves import dnv_gamma, draw_components, elevation, jonswap, spreading
+from dpexp.physics.wave_response import box_rao, builtin_wave_field, wall_drift_coefficients
+from dpexp.physics.waves import dnv_gamma, draw_components, elevation, jonswap, spreading
 
 EX1 = (0.15, 1.07)  # Hu et al. 2019, Example 1: Hs (m), peak frequency (rad/s)
 EX2 = (0.55, 0.92)  # Example 2
@@ -285,9 +285,9 @@ def test_builtin_magnitudes_supply() -> None:
 def _hydro_or_skip():
     if not MSS_DIR.is_dir():
         pytest.skip(f"MSS data folder {MSS_DIR} not found")
-    if importlib.util.find_spec("dpexp.hydro") is None:
-        pytest.skip("dpexp.hydro not available yet")
-    from dpexp import hydro
+    if importlib.util.find_spec("dpexp.physics.hydro") is None:
+        pytest.skip("dpexp.physics.hydro not available yet")
+    from dpexp.physics import hydro
 
     return hydro
 
@@ -333,18 +333,18 @@ def test_mss_field_reproduces_hydro_lookup() -> None:
 
 @pytest.mark.parametrize("newman", [False, True], ids=["mean", "newman"])
 def test_compiled_wave_step_matches_direct_interpolation_along_a_wandering_heading(newman):
-    """The cached coefficients (dpexp.kernels_waves: windows, partial re-interpolation, full refreshes,
-    psi wrapping through 0) against direct interpolation at every step of a heading path that drifts
-    slowly, turns back, jumps and wraps."""
+    """The cached coefficients (dpexp.physics.kernels_waves: windows, partial re-interpolation, full
+    refreshes, psi wrapping through 0) against direct interpolation at every step of a heading path that
+    drifts slowly, turns back, jumps and wraps."""
     from dataclasses import replace
 
     from dpexp import compose
-    from dpexp.engine import workspace
-    from dpexp.kernels_waves import wave_init, wave_step
-    from dpexp.layout import STATE, WAVE_SC, WAVE_SUMS
-    from dpexp.problem import build_problem
-    from dpexp.runner import wave_field
-    from dpexp.validation import validate
+    from dpexp.apps.runner import wave_field
+    from dpexp.config.validation import validate
+    from dpexp.core.engine import workspace
+    from dpexp.core.problem import build_problem
+    from dpexp.numerics.layout import STATE, WAVE_SC, WAVE_SUMS
+    from dpexp.physics.kernels_waves import wave_init, wave_step
 
     cfg = validate(compose(["ship=supply", "sea=state3", "sim.duration=10"]))
     field = replace(wave_field(cfg)[0], newman=newman)

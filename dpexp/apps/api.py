@@ -7,11 +7,11 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from dpexp.schema import Config
-from dpexp.store import RunFileError, RunResult, config_text, load_run
-from dpexp.validation import ConfigError, validate
+from dpexp.config.schema import Config
+from dpexp.config.validation import ConfigError, validate
+from dpexp.io.store import RunFileError, RunResult, config_text, load_run
 
-CONF_DIR = Path(__file__).resolve().parent / "conf"
+CONF_DIR = Path(__file__).resolve().parent.parent / "conf"  # dpexp/conf
 
 __all__ = ["compose", "simulate", "load_run", "ConfigError", "RunFileError"]
 
@@ -41,7 +41,7 @@ def simulate(config: DictConfig | Config, progress: bool = False) -> RunResult:
         (a ValueError) one line naming the bad field: a value out of range, or a ``ship.hydro_file``
         (or its *ABC.mat fit) that is missing, damaged, truncated or has non-finite tables.
     """
-    from dpexp.runner import simulate_config
+    from dpexp.apps.runner import simulate_config
 
     if isinstance(config, Config):
         return simulate_config(config, progress=progress)

@@ -17,7 +17,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
-from dpexp.validation import ConfigError
+from dpexp.config.validation import ConfigError
 
 
 def _summary(status: str, metrics: dict, where: Path, reused: bool) -> str:
@@ -28,15 +28,15 @@ def _summary(status: str, metrics: dict, where: Path, reused: bool) -> str:
 
 def run_point(cfg: DictConfig, run_dir: Path, overrides: list[str], progress: bool) -> tuple[str, dict, bool]:
     """Run (or reuse) one point into ``run_dir``; returns (status, metrics, reused). Never raises for a
-    failed simulation or a failed write: the failure is recorded (dpexp.faults.record_failure) and
-    its one line printed. The run directory is locked meanwhile (dpexp.atomic.locked): a process that
+    failed simulation or a failed write: the failure is recorded (dpexp.io.faults.record_failure) and
+    its one line printed. The run directory is locked meanwhile (dpexp.io.atomic.locked): a process that
     finds it locked waits, then reuses the run the other one made from the same config."""
-    from dpexp.atomic import LOCK, locked
-    from dpexp.faults import mark_started, record_failure, shown
-    from dpexp.runner import run_job
-    from dpexp.store import config_text
-    from dpexp.sweep import clean_temporaries, reusable
-    from dpexp.sweepdir import SweepDirError, refuse_replacing
+    from dpexp.apps.runner import run_job
+    from dpexp.apps.sweep import clean_temporaries, reusable
+    from dpexp.apps.sweepdir import SweepDirError, refuse_replacing
+    from dpexp.io.atomic import LOCK, locked
+    from dpexp.io.faults import mark_started, record_failure, shown
+    from dpexp.io.store import config_text
 
     mark_started()
     resolved = config_text(cfg)
@@ -73,15 +73,15 @@ def _grid(cfg: DictConfig, job_dir: Path, overrides: list[str]) -> list[dict]:
     """A batched grid inside one job: every point in its own directory, metrics.csv beside them.
 
     Points whose run.h5 exists from the same config are reused; the others stream through parallel
-    threads (dpexp.batch.run_many, which locks each point's directory), metrics.csv updated every
+    threads (dpexp.apps.batch.run_many, which locks each point's directory), metrics.csv updated every
     GRID_BATCH finished points. A point that fails is a failed row; each distinct error is printed once.
     """
     from tqdm import tqdm
 
-    from dpexp.batch import run_many
-    from dpexp.faults import mark_started
-    from dpexp.sweep import grid_points, make_row, reusable
-    from dpexp.validation import validate
+    from dpexp.apps.batch import run_many
+    from dpexp.apps.sweep import grid_points, make_row, reusable
+    from dpexp.config.validation import validate
+    from dpexp.io.faults import mark_started
 
     points = grid_points(cfg)
     for _, point in points:
@@ -117,9 +117,9 @@ def _grid(cfg: DictConfig, job_dir: Path, overrides: list[str]) -> list[dict]:
 def _grid_todo(points: list, job_dir: Path) -> tuple[list[int], dict[int, str], dict[int, tuple]]:
     """(points to run, every point's config text, (status, metrics) of the points reused). A point
     directory holding another config's finished run stops the grid before any point runs."""
-    from dpexp.store import config_text
-    from dpexp.sweep import clean_temporaries, reusable
-    from dpexp.sweepdir import refuse_replacing
+    from dpexp.apps.sweep import clean_temporaries, reusable
+    from dpexp.apps.sweepdir import refuse_replacing
+    from dpexp.io.store import config_text
 
     todo, texts, found = [], {}, {}
     for i, (_, point) in enumerate(points):
@@ -143,13 +143,13 @@ class _GridTable:
         self.job_dir, self.rows, self.written, self.said = job_dir, rows, 0, set()
 
     def update(self, every: int) -> None:
-        from dpexp.sweep import update_table
+        from dpexp.apps.sweep import update_table
 
         if len(self.rows) - self.written >= every:
             try:
                 update_table(self.job_dir, *self.rows[self.written:])
             except OSError as err:
-                from dpexp.faults import fault_line
+                from dpexp.io.faults import fault_line
 
                 self.report(f"dpexp: error: {fault_line(err)}")
             self.written = len(self.rows)
@@ -173,12 +173,12 @@ def _sweep_progress(sweep_dir: Path) -> str:
     return f"dpexp sweep: {done}/{total} runs done"
 
 
-@hydra.main(version_base="1.3", config_path="conf", config_name="config")
+@hydra.main(version_base="1.3", config_path="../conf", config_name="config")  # dpexp/conf
 def hydra_main(cfg: DictConfig) -> dict | None:
     """Run one job; a diverged run is a result, a failed run is reported and never stops a sweep.
     Exit codes (single run): 2 bad input or a directory holding another experiment's run, 1 a failed
     run (or a grid with a failed point), 0 otherwise; nothing escapes as a traceback."""
-    from dpexp.faults import fault_line
+    from dpexp.io.faults import fault_line
 
     hc = HydraConfig.get()
     run_dir = Path(hc.runtime.output_dir).resolve()
@@ -212,7 +212,7 @@ def _job(cfg: DictConfig, hc, run_dir: Path, multirun: bool) -> tuple[dict | Non
     status, metrics, reused = run_point(cfg, run_dir, overrides, progress)
     print(_summary(status, metrics, run_dir, reused))
     if multirun:
-        from dpexp.sweep import make_row
+        from dpexp.apps.sweep import make_row
 
         sweep_dir = Path(hc.sweep.dir).resolve()
         if _table(sweep_dir, make_row(hc.job.num, str(run_dir.relative_to(sweep_dir)), status, overrides,
@@ -224,8 +224,8 @@ def _job(cfg: DictConfig, hc, run_dir: Path, multirun: bool) -> tuple[dict | Non
 def _table(sweep_dir: Path, *rows: dict) -> bool:
     """Put rows into the sweep's metrics.csv; a table that cannot be written is one line and the sweep
     goes on (the end of the multirun rebuilds it from the run files)."""
-    from dpexp.faults import fault_line
-    from dpexp.sweep import update_table
+    from dpexp.apps.sweep import update_table
+    from dpexp.io.faults import fault_line
 
     try:
         update_table(sweep_dir, *rows)

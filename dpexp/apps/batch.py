@@ -11,12 +11,12 @@ from typing import NamedTuple
 
 from omegaconf import DictConfig
 
-from dpexp import engine as eng
-from dpexp.atomic import LOCK, locked
-from dpexp.faults import record_failure
-from dpexp.runner import finish, prepare, write_result
-from dpexp.store import config_text
-from dpexp.validation import validate
+from dpexp.apps.runner import finish, prepare, write_result
+from dpexp.config.validation import validate
+from dpexp.core import engine as eng
+from dpexp.io.atomic import LOCK, locked
+from dpexp.io.faults import record_failure
+from dpexp.io.store import config_text
 
 
 class Done(NamedTuple):
@@ -33,16 +33,16 @@ class Done(NamedTuple):
 def run_many(points: Iterable[tuple[DictConfig | dict, Path, list[str], str | None]],
              workers: int | None = None, reuse=None):
     """Simulate (config, run_dir, overrides, resolved) points in parallel threads and write each run's
-    files; ``resolved`` is the config's text (dpexp.store.config_text) when the caller has it already,
+    files; ``resolved`` is the config's text (dpexp.io.store.config_text) when the caller has it already,
     else None. Yields a :class:`Done` per point as it is written. Points are validated and prepared as
     the threads need them, and one run's files are written while the threads integrate the next ones
-    (dpexp.engine.integrate_iter), so any number of points streams through bounded memory.
+    (dpexp.core.engine.integrate_iter), so any number of points streams through bounded memory.
 
-    Each run directory is locked (dpexp.atomic.locked on ``run_dir/.lock``) from before its point is
+    Each run directory is locked (dpexp.io.atomic.locked on ``run_dir/.lock``) from before its point is
     prepared until its files are written, so two processes never write one run. With ``reuse``
     ((run_dir, resolved) -> (status, metrics) or None), a point found finished once its lock is held
     (another process made it meanwhile) is yielded as reused, not run again. A point whose files
-    cannot be written is recorded failed (dpexp.faults.record_failure) and the others go on.
+    cannot be written is recorded failed (dpexp.io.faults.record_failure) and the others go on.
     """
     queue: deque = deque()
     found: deque = deque()

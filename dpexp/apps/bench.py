@@ -1,14 +1,15 @@
-"""The performance benchmark (``make bench``, ``python -m dpexp.bench``): a table and runs/bench/bench.json.
+"""The performance benchmark (``make bench``, ``python -m dpexp.apps.bench``): a table and
+runs/bench/bench.json.
 
 Every figure is the median of repeated runs after a warm-up, on the paper's full set-up: ship=supply,
 sea=state3 (waves with the "corrected" cut-off, bias, wind, current), sensors=paper (noise, low-pass,
 notch), the proposed law, dt = 0.05 s, log_dt = 0.5 s.
 
 * single: one run of 250, 1000 and 4000 s with engine.integrate (simulated seconds per wall second).
-* reference: the numpy per-step loop (dpexp.reference) on 100 s, scaled linearly to 1000 s, and the
+* reference: the numpy per-step loop (dpexp.core.reference) on 100 s, scaled linearly to 1000 s, and the
   ratio to the compiled 1000 s run.
 * grid: 16, 64 and 256 gain points (controller.K2_scale from 0.5 to 2) of 1000 s through
-  the grid path of ``dpexp run grid=...`` (dpexp.batch.run_many: engine.integrate_iter in threads,
+  the grid path of ``dpexp run grid=...`` (dpexp.apps.batch.run_many: engine.integrate_iter in threads,
   run.h5 and metrics.json written into a temporary directory; runs per second, files included).
 * hydra: ``dpexp run -m`` of 8 short jobs against 1 job (subprocesses): the marginal cost per job, beside
   the same multirun of a no-op Hydra app on dpexp's config (Hydra's own per-job cost).
@@ -30,15 +31,15 @@ from pathlib import Path
 
 import numpy as np
 
-from dpexp.atomic import atomic_write
+from dpexp.io.atomic import atomic_write
 
 BASE = ["ship=supply", "sea=state3", "sensors=paper", "controller=proposed", "sim.dt=0.05", "sim.log_dt=0.5"]
 OUT = Path("runs") / "bench" / "bench.json"
 
 
 def _config(duration: float, extra: tuple[str, ...] = ()):
-    from dpexp import compose
-    from dpexp.validation import validate
+    from dpexp.apps.api import compose
+    from dpexp.config.validation import validate
 
     return validate(compose([*BASE, f"sim.duration={duration}", *extra]))
 
@@ -54,8 +55,8 @@ def _median(fn, repeats: int) -> float:
 
 def bench_single() -> dict:
     """Median wall time of one run, and simulated seconds per wall second, for 250, 1000, 4000 s."""
-    from dpexp import engine as eng
-    from dpexp.runner import prepare
+    from dpexp.apps.runner import prepare
+    from dpexp.core import engine as eng
 
     out = {}
     for duration, repeats in ((250, 15), (1000, 9), (4000, 5)):
@@ -73,8 +74,8 @@ def bench_single() -> dict:
 
 def bench_reference(compiled_1000: float) -> dict:
     """The numpy per-step loop on 100 s (median of 2), scaled by 10 to 1000 s; ratio to the engine."""
-    from dpexp.reference import integrate_reference
-    from dpexp.runner import prepare
+    from dpexp.apps.runner import prepare
+    from dpexp.core.reference import integrate_reference
 
     cfg = _config(100)
     field = prepare(cfg)[1].waves
@@ -85,17 +86,17 @@ def bench_reference(compiled_1000: float) -> dict:
 
 def run_grid(n: int, duration: float, root: Path | None, workers: int | None = None) -> float:
     """n K2_scale points of one ship and sea through the grid path of ``dpexp run grid=...``
-    (dpexp.batch.run_many: validate, prepare, engine.integrate_iter in threads, finish, write run.h5
+    (dpexp.apps.batch.run_many: validate, prepare, engine.integrate_iter in threads, finish, write run.h5
     and metrics.json while the threads go on) when ``root`` is given; without ``root`` the same minus
     the files. Returns the wall time from the job's composed config on (Hydra composes it once per
     job, before the task starts: that cost is in the hydra figures)."""
     from omegaconf import OmegaConf
 
-    from dpexp import compose
-    from dpexp import engine as eng
-    from dpexp.batch import run_many
-    from dpexp.runner import finish, prepare
-    from dpexp.validation import validate
+    from dpexp.apps.api import compose
+    from dpexp.apps.batch import run_many
+    from dpexp.apps.runner import finish, prepare
+    from dpexp.config.validation import validate
+    from dpexp.core import engine as eng
 
     base = OmegaConf.to_container(compose([*BASE, f"sim.duration={duration}"]), resolve=True)
     t = time.perf_counter()
@@ -152,13 +153,13 @@ def bench_hydra(n: int = 8) -> dict:
     a Hydra app that composes dpexp's config and does nothing (Hydra's own per-job cost: composing each
     job twice, its .hydra files and logging) and one run in-process (a fresh seed each: wave draw
     included)."""
-    from dpexp import compose, simulate
+    from dpexp.apps.api import compose, simulate
 
     short = ["sea=state3", "sim.duration=20", "sim.log_dt=1"]
     seeds = ",".join(str(s) for s in range(n))
     with tempfile.TemporaryDirectory(prefix="dpexp-bench-") as tmp:
         noop = Path(tmp) / "noop_app.py"
-        noop.write_text(_NOOP_APP.format(conf=str(Path(__file__).parent / "conf")))
+        noop.write_text(_NOOP_APP.format(conf=str(Path(__file__).parent.parent / "conf")))
         apps = {"dpexp": [sys.executable, "-m", "dpexp.cli", "run", "-m"],
                 "noop": [sys.executable, str(noop), "-m", "~hydra.callbacks.sweep_table"]}
         out = {}
@@ -179,9 +180,9 @@ def bench_hydra(n: int = 8) -> dict:
 _TIMED = """
 import resource, time, sys
 t0 = time.perf_counter()
-from dpexp.bench import _config
-from dpexp.runner import prepare
-from dpexp import engine as eng
+from dpexp.apps.bench import _config
+from dpexp.apps.runner import prepare
+from dpexp.core import engine as eng
 prob = prepare(_config(float(sys.argv[1])))[1]
 t1 = time.perf_counter()
 eng.integrate(prob)

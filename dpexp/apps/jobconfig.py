@@ -1,4 +1,4 @@
-"""The config of one job exactly as Hydra will compose it, for the pre-check (:mod:`dpexp.precheck`).
+"""The config of one job exactly as Hydra will compose it, for the pre-check (:mod:`dpexp.apps.precheck`).
 
 One composition per distinct set of group choices (cached), then the job's value overrides applied by
 Hydra's own code (``ConfigLoaderImpl._apply_overrides_to_config``: a mapping is merged, ``+`` adds, ``~``
@@ -25,7 +25,7 @@ def is_group(override: str) -> bool:
 
 def _override_error(o, err: Exception, law: object, cfg_has) -> str:
     """One line for an override that Hydra cannot apply to the composed config."""
-    from dpexp.validation import allowed_keys
+    from dpexp.config.validation import allowed_keys
 
     key, text = o.key_or_group, str(err)
     if text.startswith("Could not override") and isinstance(o.value(), dict) and cfg_has(key):
@@ -46,7 +46,7 @@ def _composed(groups: tuple, cache: dict) -> tuple:
     from omegaconf import OmegaConf
     from omegaconf.errors import OmegaConfBaseException
 
-    from dpexp.api import compose
+    from dpexp.apps.api import compose
 
     if groups not in cache:
         full = compose(list(groups), return_hydra_config=True)

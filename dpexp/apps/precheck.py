@@ -6,15 +6,19 @@ The jobs are the ones Hydra will run: a multirun's overrides and its sweep file'
 command line; a key given in both takes the command line's value), each job's config is composed, its
 value overrides applied by Hydra's own code, its ``${...}`` interpolations resolved, and the result
 validated, and so is every grid point. Sweeps without ``-m``, empty sweeps and multiruns of more than
-:data:`MAX_JOBS` jobs are refused. Last, the resource budget (:mod:`dpexp.budget`) sees every job.
+:data:`MAX_JOBS` jobs are refused. Last, the resource budget (:mod:`dpexp.config.budget`) sees every job.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+from pathlib import Path
+
+from dpexp.io.faults import OutputError, probe_writable
 
 MAX_JOBS = 10_000  # jobs of one multirun (each is composed and validated here, then run by Hydra)
+_OTHER_CONFIG = {"--config-name", "-cn", "--config-path", "-cp", "--config-dir", "-cd"}
 
 
 class PrecheckError(ValueError):
@@ -43,7 +47,7 @@ def _composition_error(err: Exception) -> str:
             return f"{key.lstrip('+~')}: '{value}' is an empty sweep; allowed: one or more values"
         return f"{key.lstrip('+~')}: '{value}' cannot be parsed ({detail[0]}; see Hydra's override grammar)"
     if text.startswith("Could not override") and text.count("'") >= 2:
-        from dpexp.validation import allowed_keys
+        from dpexp.config.validation import allowed_keys
 
         key = text.split("'")[1]
         return f"{key}: unknown key; allowed: {', '.join(allowed_keys(key)) or 'see dpexp/conf'}"
@@ -56,7 +60,7 @@ def _parser():
     from hydra.core.global_hydra import GlobalHydra
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    from dpexp.api import CONF_DIR
+    from dpexp.apps.api import CONF_DIR
 
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         loader = GlobalHydra.instance().config_loader()
@@ -65,7 +69,7 @@ def _parser():
 
 def _sweeper_params(fixed: list[str]) -> list[str]:
     """hydra.sweeper.params of the composed config (e.g. from +sweep=NAME) as override strings."""
-    from dpexp.api import compose
+    from dpexp.apps.api import compose
 
     params = compose(fixed, return_hydra_config=True).hydra.sweeper.get("params") or {}
     return [f"{k}={v}" for k, v in params.items()]
@@ -122,13 +126,13 @@ def _no_sweeps(parsed: list) -> None:
 
 
 def _check_hydro(cfg) -> None:
-    """An MSS hydro file must load (dpexp.runner's cache keeps it for the run) and, for fluid memory,
+    """An MSS hydro file must load (dpexp.apps.runner's cache keeps it for the run) and, for fluid memory,
     have its *ABC.mat fit."""
     ship = cfg.ship
     if not ship.hydro_file:
         return
-    from dpexp.runner import hydro_db
-    from dpexp.validation import ConfigError
+    from dpexp.apps.runner import hydro_db
+    from dpexp.config.validation import ConfigError
 
     try:
         db = hydro_db(ship.hydro_file)
@@ -145,8 +149,8 @@ def _grid_size(cfg: dict) -> int:
     """Validate every point of the job's grid; the number of points (1 without a grid)."""
     from omegaconf import OmegaConf
 
-    from dpexp.sweep import grid_points
-    from dpexp.validation import ConfigError, validate
+    from dpexp.apps.sweep import grid_points
+    from dpexp.config.validation import ConfigError, validate
 
     if cfg.get("grid") is None:
         return 1
@@ -171,11 +175,11 @@ def _check_output_dir(full, multirun: bool) -> None:
 
 
 def _check_budget(typed_jobs: list) -> None:
-    """The resource budget of every job (dpexp/budget.py, when present)."""
+    """The resource budget of every job (dpexp/config/budget.py, when present)."""
     try:
-        from dpexp.budget import check_resources
+        from dpexp.config.budget import check_resources
     except ModuleNotFoundError as err:
-        if err.name != "dpexp.budget":
+        if err.name != "dpexp.config.budget":
             raise
         return
     check_resources(typed_jobs)  # resource budget: (typed Config, grid points) per job
@@ -189,8 +193,8 @@ def check_overrides(overrides: list[str], multirun: bool) -> int:
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
 
-    from dpexp.jobconfig import job_config
-    from dpexp.validation import ConfigError, validate
+    from dpexp.apps.jobconfig import job_config
+    from dpexp.config.validation import ConfigError, validate
 
     cache: dict = {}
     typed_jobs = []
@@ -220,3 +224,31 @@ def check_overrides(overrides: list[str], multirun: bool) -> int:
             raise
         raise PrecheckError(str(err).strip("'")) from None
     return len(jobs)
+
+
+def check_output(args: list[str]) -> None:
+    """Before ``dpexp run ARGS`` starts Hydra: raise OutputError (one line naming the key) unless the
+    run's directory (``hydra.run.dir``; a multirun's ``hydra.sweep.dir``) can be written. A config
+    that does not compose is left to the pre-check, which names the bad override."""
+    if any(a.split("=")[0] in _OTHER_CONFIG for a in args):
+        return  # another primary config: Hydra's own error, if any, is one line (dpexp.cli.main)
+    multirun = "-m" in args or "--multirun" in args
+    key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
+    overrides = [a for a in args if not a.startswith("-")]
+    try:
+        from hydra.core.override_parser.overrides_parser import OverridesParser
+
+        from dpexp.apps.api import compose
+
+        fixed = [o.input_line for o in OverridesParser.create().parse_overrides(overrides)
+                 if not o.is_sweep_override()]
+        hydra = compose(fixed, return_hydra_config=True).hydra
+        directory = Path(str(hydra.sweep.dir if multirun else hydra.run.dir))
+    except Exception:  # noqa: BLE001 - any composition error is the pre-check's to report
+        return
+    named = key if any(a.split("=")[0].lstrip("+") == key for a in overrides) else "paths.runs"
+    try:
+        probe_writable(directory)
+    except OSError as err:
+        raise OutputError(f"{named}: cannot write {directory}: {err.strerror or err}; choose a "
+                          "writable directory") from None

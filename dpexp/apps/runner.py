@@ -11,14 +11,14 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig
 
-from dpexp import engine as eng
-from dpexp.layout import LOG, STATE, THETA_ROWS
-from dpexp.metrics import UNITS as METRIC_UNITS
-from dpexp.metrics import compute_metrics
-from dpexp.problem import Problem, build_problem
-from dpexp.schema import Config, OpenLoopConfig, ProposedConfig
-from dpexp.store import RunResult, config_text, write_metrics, write_run
-from dpexp.validation import validate
+from dpexp.config.schema import Config, OpenLoopConfig, ProposedConfig
+from dpexp.config.validation import validate
+from dpexp.core import engine as eng
+from dpexp.core.metrics import UNITS as METRIC_UNITS
+from dpexp.core.metrics import compute_metrics
+from dpexp.core.problem import Problem, build_problem
+from dpexp.io.store import RunResult, config_text, write_metrics, write_run
+from dpexp.numerics.layout import LOG, STATE, THETA_ROWS
 
 V3 = ("m", "m", "rad")
 UNITS = {
@@ -38,7 +38,7 @@ def wave_field(cfg: Config):
     """The run's wave field and a description of the model behind it (or (None, "none")).
 
     With ``ship.hydro_file`` the RAO and drift tables come from that MSS vessel file (its heading defects
-    corrected); without it, from the built-in approximation of dpexp.environment.wave_response. The
+    corrected); without it, from the built-in approximation of dpexp.physics.wave_response. The
     components are drawn from sim.seed's wave stream. Fields are cached per (waves, ship, seed): the
     points of a gain grid share one.
     """
@@ -58,20 +58,20 @@ _FIELDS: dict[tuple, tuple] = {}
 
 
 def _draw_wave_field(w, ship, seed: int):
-    from dpexp.environment.waves import draw_components
+    from dpexp.physics.waves import draw_components
 
     _, _, rng = eng.noise_streams(seed)
     comps = draw_components(w.hs, w.omega_p, np.deg2rad(w.direction), rng, n_freq=w.n_freq, n_dir=w.n_dir,
                             spreading_s=w.spreading_s, spread=w.spread, alpha=w.alpha, gamma=w.gamma,
                             cutoff=w.cutoff)
     if ship.hydro_file:
-        from dpexp.environment.wave_field import wave_field_from_hydro
+        from dpexp.physics.wave_field import wave_field_from_hydro
 
         field = wave_field_from_hydro(hydro_db(ship.hydro_file), comps, rao_method=w.rao_method,
                                       drift_method=w.drift_method, heading_step_deg=w.heading_step,
                                       newman=w.newman)
     else:
-        from dpexp.environment.wave_response import builtin_wave_field
+        from dpexp.physics.wave_response import builtin_wave_field
 
         field = builtin_wave_field(comps, ship.Lpp, ship.B, ship.T, heading_step_deg=w.heading_step,
                                    newman=w.newman)
@@ -79,7 +79,7 @@ def _draw_wave_field(w, ship, seed: int):
 
 
 def hydro_db(path: str):
-    """The corrected hydrodynamic database of an MSS vessel file (dpexp.hydro.load_mss), cached per
+    """The corrected hydrodynamic database of an MSS vessel file (dpexp.physics.hydro.load_mss), cached per
     version of the file and of its *ABC.mat fit (path, inode, size, mtime and ctime: a file rewritten
     in place at the same path is read again).
 
@@ -89,8 +89,8 @@ def hydro_db(path: str):
         One line naming ``ship.hydro_file`` and the cause, for a missing, unreadable, damaged or
         inconsistent file (never a scipy, h5py or OS error).
     """
-    from dpexp.mss_file import abc_sibling, stat_key
-    from dpexp.validation import ConfigError
+    from dpexp.config.validation import ConfigError
+    from dpexp.physics.mss_file import abc_sibling, stat_key
 
     p = Path(path).expanduser().resolve()
     try:
@@ -108,8 +108,9 @@ def hydro_db(path: str):
 
 
 def _inputs(ship) -> dict[str, str]:
-    """The input files a run of ``ship`` read, path -> sha256 as loaded (dpexp.mss_file.input_hashes)."""
-    from dpexp.mss_file import input_hashes
+    """The input files a run of ``ship`` read, path -> sha256 as loaded
+    (dpexp.physics.mss_file.input_hashes)."""
+    from dpexp.physics.mss_file import input_hashes
 
     return input_hashes(hydro_db(ship.hydro_file), ship.hydro_file, ship.fluid_memory) if ship.hydro_file \
         else {}
@@ -117,8 +118,8 @@ def _inputs(ship) -> dict[str, str]:
 
 @lru_cache(maxsize=4)
 def _load_hydro(path: str, key: tuple, abc_key: tuple | None):
-    """load_mss(path), cached by the files' :func:`dpexp.mss_file.stat_key` (``key``, ``abc_key``)."""
-    from dpexp.hydro import load_mss
+    """load_mss(path), cached by the files' :func:`dpexp.physics.mss_file.stat_key` (``key``, ``abc_key``)."""
+    from dpexp.physics.hydro import load_mss
 
     return load_mss(path)
 
@@ -147,11 +148,11 @@ def _signals(cfg: Config, prob: Problem, traj: eng.Trajectory) -> dict[str, np.n
 
 def _ship_matrices(cfg: Config) -> Config:
     """M and D from the hydro file when ``ship.matrices`` asks for MSS's low-frequency or DP-block
-    values (dpexp.hydro.lf_matrices); otherwise the config's own."""
+    values (dpexp.physics.hydro.lf_matrices); otherwise the config's own."""
     ship = cfg.ship
     if ship.matrices == "config":
         return cfg
-    from dpexp.hydro import DOF3, lf_matrices
+    from dpexp.physics.hydro import DOF3, lf_matrices
 
     db = hydro_db(ship.hydro_file)
     if ship.matrices == "memory":  # M = MRB + A(w_max), D = Bv: the potential damping is in the memory
@@ -216,8 +217,8 @@ def _progress(n_steps: int, on: bool):
 
 def simulate_config(cfg: Config, resolved: str = "", overrides: list[str] | None = None,
                     progress: bool = False) -> RunResult:
-    """Simulate one validated config in memory (refused by dpexp.budget if it cannot fit)."""
-    from dpexp.budget import check_resources
+    """Simulate one validated config in memory (refused by dpexp.config.budget if it cannot fit)."""
+    from dpexp.config.budget import check_resources
 
     check_resources([(cfg, 1)], streamed=False)
     cfg, prob = prepare(cfg)
@@ -241,8 +242,8 @@ def write_result(run_dir: Path, result: RunResult, compression: str = "none") ->
 def run_job(cfg: DictConfig, run_dir: Path, overrides: list[str], progress: bool,
             resolved: str | None = None) -> RunResult:
     """Validate, simulate and write run.h5 and metrics.json into ``run_dir``; ``resolved`` is the
-    config's text (dpexp.store.config_text) when the caller has it already."""
-    from dpexp.budget import streams
+    config's text (dpexp.io.store.config_text) when the caller has it already."""
+    from dpexp.config.budget import streams
 
     typed = validate(cfg)
     resolved = config_text(cfg) if resolved is None else resolved
@@ -250,7 +251,7 @@ def run_job(cfg: DictConfig, run_dir: Path, overrides: list[str], progress: bool
         result = simulate_config(typed, resolved, overrides, progress)
         write_result(run_dir, result, typed.store.compression)
         return result
-    from dpexp.stream import run_streamed  # a long log: written block by block, bounded memory
+    from dpexp.apps.stream import run_streamed  # a long log: written block by block, bounded memory
 
     with _progress(int(round(typed.sim.duration / typed.sim.dt)), progress) as bar:
         result = run_streamed(typed, run_dir / "run.h5", resolved, overrides, bar)

@@ -1,11 +1,11 @@
 """Long runs streamed to their run file block by block, so a run's memory stays bounded whatever its
-duration (dpexp.budget decides which runs stream).
+duration (dpexp.config.budget decides which runs stream).
 
-The engine hands each block's samples to a sink (dpexp.engine.integrate), which appends them to
+The engine hands each block's samples to a sink (dpexp.core.engine.integrate), which appends them to
 resizable, chunked datasets of a temporary run file; the file is renamed onto ``run.h5`` only when it is
-complete (dpexp.atomic), and holds the same datasets, attributes and metrics as a file written whole
-(dpexp.store.write_run), which a test checks. Before the first sample, the file's final size is reserved
-on disk (dpexp.h5writer.reserve, where the file system supports it), so a disk that cannot hold the run
+complete (dpexp.io.atomic), and holds the same datasets, attributes and metrics as a file written whole
+(dpexp.io.store.write_run), which a test checks. Before the first sample, the file's final size is reserved
+on disk (dpexp.io.h5writer.reserve, where the file system supports it), so a disk that cannot hold the run
 fails there; where it cannot reserve, a disk that fills inside HDF5 fails cleanly too (see _write).
 """
 
@@ -18,12 +18,12 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from dpexp import engine as eng
-from dpexp.atomic import atomic_write
-from dpexp.budget import log_bytes
-from dpexp.h5writer import abandon, reserve
-from dpexp.schema import Config
-from dpexp.store import RunResult, root_attributes
+from dpexp.config.budget import log_bytes
+from dpexp.config.schema import Config
+from dpexp.core import engine as eng
+from dpexp.io.atomic import atomic_write
+from dpexp.io.h5writer import abandon, reserve
+from dpexp.io.store import RunResult, root_attributes
 
 STATIC = ("controller/rbf_centers", "controller/rbf_widths", "waves/")  # not time series
 CHUNK_ROWS = 1024  # samples per HDF5 chunk of a streamed dataset
@@ -34,14 +34,14 @@ def _is_series(name: str) -> bool:
 
 
 class _Appender:
-    """Appends each block's named signals (dpexp.runner's names and units) to the open file."""
+    """Appends each block's named signals (dpexp.apps.runner's names and units) to the open file."""
 
     def __init__(self, f: h5py.File, cfg: Config, prob, units: dict[str, str], gzip: bool):
         self.f, self.cfg, self.prob, self.units, self.gzip = f, cfg, prob, units, gzip
         self.names: set[str] = set()
 
     def __call__(self, time: np.ndarray, log: np.ndarray, theta: np.ndarray) -> None:
-        from dpexp.runner import _signals
+        from dpexp.apps.runner import _signals
 
         traj = eng.Trajectory(time, log, theta, "ok", 0, np.zeros(0), np.zeros(0))
         for name, data in _signals(self.cfg, self.prob, traj).items():
@@ -65,7 +65,7 @@ class _Appender:
 
 def _write(tmp: Path, cfg: Config, prob, resolved: str, overrides: list[str], progress, out: dict) -> None:
     """The streamed run file at ``tmp``; after any failure HDF5's descriptor is pointed at memory
-    (dpexp.h5writer.abandon) before the file is closed, so no close can fail half-way (a failed close
+    (dpexp.io.h5writer.abandon) before the file is closed, so no close can fail half-way (a failed close
     of an HDF5 file crashes the process at exit)."""
     f = h5py.File(tmp, "w", rdcc_nbytes=0)  # no chunk cache: every append goes to disk at once
     try:
@@ -81,7 +81,7 @@ def _write(tmp: Path, cfg: Config, prob, resolved: str, overrides: list[str], pr
 
 
 def _fill(f: h5py.File, cfg: Config, prob, resolved: str, overrides: list[str], progress, out: dict) -> None:
-    from dpexp.runner import UNITS, finish
+    from dpexp.apps.runner import UNITS, finish
 
     sink = _Appender(f, cfg, prob, UNITS, cfg.store.compression == "gzip")
     traj = eng.integrate(prob, progress, sink=sink)
@@ -102,7 +102,7 @@ def run_streamed(cfg: Config, path: Path, resolved: str, overrides: list[str],
                  progress=None) -> RunResult:
     """Simulate validated ``cfg`` with its log streamed to ``path`` (run.h5, atomic); returns the run's
     result without its time series (they are in the file: dpexp.load_run reads them)."""
-    from dpexp.runner import prepare
+    from dpexp.apps.runner import prepare
 
     eff, prob = prepare(cfg)
     out: dict = {}

@@ -23,7 +23,7 @@ import yaml
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from dpexp.atomic import TMP_SUFFIX, atomic_write, locked, owner_gone
+from dpexp.io.atomic import TMP_SUFFIX, atomic_write, locked, owner_gone
 
 TABLE = "metrics.csv"
 TABLE_LOCK = f".{TABLE}.lock"
@@ -52,7 +52,7 @@ def make_row(job: int, run_dir: str, status: str, overrides: list[str], metrics:
 def _write_table(sweep_dir: Path, rows: list[dict]) -> Path:
     """metrics.csv sorted by job (and grid point), the fixed columns first, the rest by name; replaced
     atomically. A caller that reads the table (or the runs) to write it holds the table's lock,
-    ``locked(sweep_dir / TABLE_LOCK)`` (dpexp.atomic.locked, which the holder may take again), over
+    ``locked(sweep_dir / TABLE_LOCK)`` (dpexp.io.atomic.locked, which the holder may take again), over
     the read and the write, as :func:`update_table` does."""
     frame = pd.DataFrame(rows, columns=None if rows else FIRST)
     first = [c for c in ("job", "point", "run_dir", "status") if c in frame.columns]
@@ -115,7 +115,7 @@ def _run_row(run_dir: Path, sweep_dir: Path, job: int) -> dict[str, Any] | None:
     naming the file. Keys that would replace the row's own columns (job, point, run_dir, status) are
     left out.
     """
-    from dpexp.store import RunFileError, error_line, read_summary
+    from dpexp.io.store import RunFileError, error_line, read_summary
 
     rel = str(run_dir.relative_to(sweep_dir))
     h5, js = run_dir / "run.h5", run_dir / "metrics.json"
@@ -147,7 +147,7 @@ def collect(sweep_dir: str | Path) -> Path:
     if not sweep_dir.is_dir():
         what = "is not a directory" if sweep_dir.exists() else "no such directory"
         raise FileNotFoundError(f"DIR: {what}: {sweep_dir}")
-    from dpexp.sweepdir import job_count
+    from dpexp.apps.manifest import job_count
 
     n_jobs = job_count(sweep_dir)  # the current sweep definition's jobs (its manifest), if known
     with locked(sweep_dir / TABLE_LOCK):  # no row a concurrent update_table adds is lost
@@ -169,7 +169,7 @@ def collect(sweep_dir: str | Path) -> Path:
 
 
 def clean_temporaries(run_dir: Path) -> int:
-    """Remove the temporary files in ``run_dir`` whose writer is gone (dpexp.atomic.owner_gone): what a
+    """Remove the temporary files in ``run_dir`` whose writer is gone (dpexp.io.atomic.owner_gone): what a
     killed process left, never a file another live process is writing; returns how many."""
     try:
         stale = [p for p in run_dir.glob(f".*{TMP_SUFFIX}") if owner_gone(p)] if run_dir.is_dir() else []
@@ -190,7 +190,7 @@ def reusable(run_dir: Path, resolved: str) -> tuple[str, dict] | None:
     and the same content of every input file (:func:`inputs_unchanged`), else None. A run.h5 is complete
     whenever it exists (it is written atomically); a failed run is not reused; an unreadable one is run
     again, with one line on stderr."""
-    from dpexp.store import RunFileError, read_header
+    from dpexp.io.store import RunFileError, read_header
 
     path = run_dir / "run.h5"
     if not path.is_file():
@@ -209,10 +209,10 @@ _TOLD: set[str] = set()  # changed input files already reported in this process
 
 
 def inputs_unchanged(stored: dict[str, str], resolved: str) -> bool:
-    """True if the input files of the resolved config (dpexp.mss_file.input_files) are exactly those a
+    """True if the input files of the resolved config (dpexp.physics.mss_file.input_files) are exactly those a
     run recorded (its ``inputs`` attribute, path -> sha256) with the same content now. Hashes are cached
-    per file version (dpexp.mss_file.file_sha256): a grid's points hash a file once."""
-    from dpexp.mss_file import file_sha256, input_files
+    per file version (dpexp.physics.mss_file.file_sha256): a grid's points hash a file once."""
+    from dpexp.physics.mss_file import file_sha256, input_files
 
     hydro_file, fluid_memory = _ship_inputs(resolved)
     expected = [str(f) for f in input_files(hydro_file, fluid_memory)] if hydro_file else []

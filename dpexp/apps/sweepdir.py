@@ -22,9 +22,9 @@ import re
 from datetime import datetime, timezone
 from pathlib import Path
 
-from dpexp.atomic import atomic_write
+from dpexp.apps.manifest import MANIFEST, _old_jobs
+from dpexp.io.atomic import atomic_write
 
-MANIFEST = "sweep.json"
 _IGNORED = ("hydra", "sweep", "paths.runs", "sim.progress")  # keys that do not change what is computed
 
 
@@ -58,7 +58,7 @@ def sweep_dir(overrides: list[str], fixed: list[str]) -> tuple[Path, bool]:
     """The sweep directory of a multirun and whether the user named it (``hydra.sweep.dir=``)."""
     from omegaconf import OmegaConf
 
-    from dpexp.api import compose
+    from dpexp.apps.api import compose
 
     cfg = compose(fixed, return_hydra_config=True)
     given = any(_key(o) == "hydra.sweep.dir" for o in overrides)
@@ -72,7 +72,7 @@ def sweep_dir(overrides: list[str], fixed: list[str]) -> tuple[Path, bool]:
 def _columns(overrides: list[str]) -> dict[str, str]:
     """A job's overrides as key -> value, without Hydra's own keys (a run's task overrides never hold
     them; ``hydra.sweep.dir`` or a launcher does not change what a job computes)."""
-    from dpexp.sweep import override_columns
+    from dpexp.apps.sweep import override_columns
 
     return {k: v for k, v in override_columns(overrides).items() if not k.startswith("hydra")}
 
@@ -95,14 +95,6 @@ def _holds_result(run_dir: Path) -> bool:
         return True
     points = run_dir.glob("[0-9]*/metrics.json") if run_dir.is_dir() else ()
     return any(_finished_overrides(p.parent) is not None for p in points)
-
-
-def _old_jobs(directory: Path) -> list[list[str]] | None:
-    try:
-        data = json.loads((directory / MANIFEST).read_text())
-        return [list(map(str, job)) for job in data["jobs"]]
-    except (OSError, ValueError, KeyError, TypeError):
-        return None
 
 
 def check_conflicts(directory: Path, jobs: list[list[str]], given: bool) -> None:
@@ -131,8 +123,8 @@ def prune_table(directory: Path, n_jobs: int) -> None:
     """Drop the rows of jobs >= ``n_jobs`` from ``directory/metrics.csv`` (under the table's lock)."""
     import pandas as pd
 
-    from dpexp.atomic import locked
-    from dpexp.sweep import TABLE, TABLE_LOCK, _write_table
+    from dpexp.apps.sweep import TABLE, TABLE_LOCK, _write_table
+    from dpexp.io.atomic import locked
 
     table = directory / TABLE
     if not table.is_file():
@@ -144,12 +136,6 @@ def prune_table(directory: Path, n_jobs: int) -> None:
             return  # unreadable: the end of the sweep rebuilds it from the run files
         if "job" in rows and (rows["job"] >= n_jobs).any():
             _write_table(directory, rows[rows["job"] < n_jobs].to_dict("records"))
-
-
-def job_count(directory: Path) -> int | None:
-    """The number of jobs of the sweep in ``directory`` per its manifest (None without one)."""
-    jobs = _old_jobs(directory)
-    return None if jobs is None else len(jobs)
 
 
 def prepare(overrides: list[str], fixed: list[str], jobs: list[list[str]]) -> list[str]:
@@ -191,7 +177,7 @@ def config_difference(old: str, new: str, most: int = 3) -> str:
 def refuse_replacing(run_dir: Path, resolved: str) -> None:
     """Raise SweepDirError if ``run_dir`` holds a finished (ok or diverged) run of another config: a
     result is never replaced by another experiment's (an unreadable or failed run may be redone)."""
-    from dpexp.store import RunFileError, read_header
+    from dpexp.io.store import RunFileError, read_header
 
     path = run_dir / "run.h5"
     if not path.is_file():

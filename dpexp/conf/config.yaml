@@ -25,4 +25,4 @@ hydra:
     chdir: false
   callbacks:
     sweep_table:
-      _target_: dpexp.sweep.SweepTableCallback
+      _target_: dpexp.apps.sweep.SweepTableCallback

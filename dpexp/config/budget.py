@@ -4,7 +4,7 @@ before anything starts, and refused when they cannot fit on this machine.
 The estimate counts what grows with the config: the log (samples x columns, theta included), the run's
 cached noise, the wave field's heading tables (components x headings), the points of a grid in flight at
 once, and every run file of a sweep. A single ``dpexp run`` streams a long log to its file in blocks
-(:mod:`dpexp.stream`), so its memory stays bounded whatever the duration; the in-memory API and the
+(:mod:`dpexp.apps.stream`), so its memory stays bounded whatever the duration; the in-memory API and the
 points of a grid hold their whole log.
 """
 
@@ -15,17 +15,17 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
-from dpexp.layout import LOG, THETA_ROWS
-from dpexp.schema import Config, OpenLoopConfig
-from dpexp.validation import ConfigError
+from dpexp.config.schema import Config, OpenLoopConfig
+from dpexp.config.validation import ConfigError
+from dpexp.numerics.layout import LOG, THETA_ROWS
 
 BASE_MEMORY = 400 * 2**20  # bytes: Python, numpy, numba, Hydra and the compiled loop (bench: ~240 MiB peak)
-LOG_COLUMNS = LOG.size()  # columns of the engine's log besides theta (dpexp.layout.LOG)
+LOG_COLUMNS = LOG.size()  # columns of the engine's log besides theta (dpexp.numerics.layout.LOG)
 TABLE_BYTES = 32 * 8  # bytes per (component, heading): the wave tables and their interpolation rows
-NOISE_CACHE_STEPS = 100_000  # dpexp.engine.NOISE_CACHE_STEPS: shorter runs keep all their noise
-BLOCK = 4096  # dpexp.engine.BLOCK: steps per compiled call, whose samples a streamed run holds
+NOISE_CACHE_STEPS = 100_000  # dpexp.core.engine.NOISE_CACHE_STEPS: shorter runs keep all their noise
+BLOCK = 4096  # dpexp.core.engine.BLOCK: steps per compiled call, whose samples a streamed run holds
 STREAM_BYTES = 64 * 2**20  # a single run's log above this is streamed to its file in blocks
-IN_FLIGHT = 4  # dpexp.engine.AHEAD: grid runs per thread in flight at once
+IN_FLIGHT = 4  # dpexp.core.engine.AHEAD: grid runs per thread in flight at once
 MEMORY_SHARE = 0.8  # of the memory available now that a job may plan to use
 
 
@@ -55,7 +55,7 @@ def streams(cfg: Config) -> bool:
 
 def estimate(cfg: Config, points: int = 1, threads: int | None = None, streamed: bool = False) -> Estimate:
     """Peak memory and disk of one job of ``cfg`` with ``points`` grid points on ``threads`` threads;
-    ``streamed`` for a single run written by :mod:`dpexp.stream`."""
+    ``streamed`` for a single run written by :mod:`dpexp.apps.stream`."""
     threads = threads or _cpus()
     rows, log = log_bytes(cfg)
     steps = cfg.sim.duration / cfg.sim.dt
@@ -63,7 +63,7 @@ def estimate(cfg: Config, points: int = 1, threads: int | None = None, streamed:
     w = cfg.sea.waves
     tables = float(w.n_freq * w.n_dir) * (360.0 / w.heading_step + 1) * TABLE_BYTES if w.enabled else 0.0
     held = 2.0 * log  # the engine's log and the named signals cut from it
-    if points == 1 and streamed and log > STREAM_BYTES:  # one block's samples (dpexp.engine.integrate)
+    if points == 1 and streamed and log > STREAM_BYTES:  # one block's samples (dpexp.core.engine.integrate)
         held = 2.0 * log * min(1.0, (BLOCK // round(cfg.sim.log_dt / cfg.sim.dt) + 2) / rows)
     in_flight = min(points, IN_FLIGHT * threads + 1)
     parts = {"sim.duration or sim.log_dt": in_flight * (held + noise),

@@ -1,6 +1,7 @@
-"""Value checks of a typed config, called by :func:`dpexp.validation.validate`: choices, every number of
-the schema inside its documented range (:data:`dpexp.schema.RANGES`), then the relations between fields.
-Each failure is a one-line :class:`~dpexp.validation.ConfigError` naming the field and what is allowed.
+"""Value checks of a typed config, called by :func:`dpexp.config.validation.validate`: choices, every
+number of the schema inside its documented range (:data:`dpexp.config.schema.RANGES`), then the relations
+between fields. Each failure is a one-line :class:`~dpexp.config.validation.ConfigError` naming the field and
+what is allowed.
 """
 
 from __future__ import annotations
@@ -13,8 +14,17 @@ from typing import Any
 
 import numpy as np
 
-from dpexp.schema import CHOICES, LENGTHS, MAX_GRID_POINTS, RANGES, Config, GridConfig, ShipConfig, SimConfig
-from dpexp.validation import ConfigError, in_range, number, show
+from dpexp.config.schema import (
+    CHOICES,
+    LENGTHS,
+    MAX_GRID_POINTS,
+    RANGES,
+    Config,
+    GridConfig,
+    ShipConfig,
+    SimConfig,
+)
+from dpexp.config.validation import ConfigError, in_range, number, show
 
 MATRICES = ("ship.M", "ship.D")
 GRID_MODES = ("product", "zip")
@@ -46,7 +56,7 @@ def check_values(cfg: Config) -> None:
 
 def check_ranges(node: Any, path: str) -> None:
     """Every number of a dataclass tree (every entry of its lists and matrices) inside its documented
-    range, and every list of its length (:data:`dpexp.schema.LENGTHS`, else 3)."""
+    range, and every list of its length (:data:`dpexp.config.schema.LENGTHS`, else 3)."""
     for f in dataclasses.fields(node):
         value, key = getattr(node, f.name), f"{path}.{f.name}"
         if dataclasses.is_dataclass(value):
@@ -145,7 +155,7 @@ def check_grid(grid: GridConfig, cfg: Config) -> None:
         if not values:
             raise ConfigError(f"grid.params.{key}: empty list; allowed: a list of one or more values")
         for i, v in enumerate(values):
-            try:  # a point's overrides are written as text (dpexp.sweep.grid_points)
+            try:  # a point's overrides are written as text (dpexp.apps.sweep.grid_points)
                 json.dumps(v) if isinstance(v, (list, dict)) else str(v)
             except (TypeError, ValueError):
                 raise ConfigError(f"grid.params.{key}[{i}]: {show(v)} is not allowed; allowed: values of "

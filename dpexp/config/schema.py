@@ -1,5 +1,6 @@
 """Dataclass schemas of every config group, and the documented range of every number in them
-(:data:`RANGES`, with units and reasons); validation is in :mod:`dpexp.validation` and :mod:`dpexp.checks`."""
+(:data:`RANGES`, with units and reasons); validation is in :mod:`dpexp.config.validation` and
+:mod:`dpexp.config.checks`."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from typing import Any, NamedTuple, Optional
 
 from omegaconf import MISSING
 
-from dpexp.environment.wind import BLENDERMANN
+from dpexp.physics.wind import BLENDERMANN
 
 
 @dataclass

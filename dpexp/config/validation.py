@@ -2,9 +2,9 @@
 
 It checks unknown keys (including keys added with ``+key=...``), missing mandatory values (``???``),
 types, choices, and that every number is finite and inside its documented range
-(:data:`dpexp.schema.RANGES`), then the relations between fields (:mod:`dpexp.checks`: durations whole
-multiples of the step, M symmetric positive definite, the initial state inside the divergence limits,
-grids). It never raises anything but :class:`ConfigError`, whatever the plain data given.
+(:data:`dpexp.config.schema.RANGES`), then the relations between fields (:mod:`dpexp.config.checks`:
+durations whole multiples of the step, M symmetric positive definite, the initial state inside the divergence
+limits, grids). It never raises anything but :class:`ConfigError`, whatever the plain data given.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from typing import Any, Union, get_args, get_origin, get_type_hints
 from omegaconf import MISSING, DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from dpexp.schema import CONTROLLERS, GROUPS, OPTIONAL_GROUPS, RANGES, Config, ProposedConfig, Range
+from dpexp.config.schema import CONTROLLERS, GROUPS, OPTIONAL_GROUPS, RANGES, Config, ProposedConfig, Range
 
 
 class ConfigError(ValueError):
@@ -182,7 +182,7 @@ def validate(cfg: DictConfig | dict) -> Config:
     ConfigError
         One line naming the first bad field and what is allowed (never any other exception).
     """
-    from dpexp.checks import check_values
+    from dpexp.config.checks import check_values
 
     cfg = _plain(cfg)
     allowed = [*GROUPS, "controller", *OPTIONAL_GROUPS]

@@ -1,7 +1,7 @@
 """Compiled (numba) building blocks of the closed loop: the control laws (with the RBF network) and the
-environmental loads; the per-step wave terms are in :mod:`dpexp.kernels_waves`. Scalar code on
+environmental loads; the per-step wave terms are in :mod:`dpexp.physics.kernels_waves`. Scalar code on
 preallocated arrays; the numpy originals they must agree with are in :mod:`dpexp.control.proposed`,
-:mod:`dpexp.environment` and :mod:`dpexp.environment.waves`.
+:mod:`dpexp.physics` and :mod:`dpexp.physics.waves`.
 """
 
 from __future__ import annotations
@@ -11,13 +11,13 @@ import sys
 import numpy as np
 from numba import njit
 
-from dpexp import layout
-from dpexp.jitcache import key_caches
-from dpexp.layout import CONTROL, PLANT, SCRATCH, STATE
+from dpexp.numerics import layout
+from dpexp.numerics.jitcache import key_caches
+from dpexp.numerics.layout import CONTROL, PLANT, SCRATCH, STATE
 
 LAW_OPEN, LAW_PROPOSED, LAW_BASELINE = 0, 1, 2
 TWO_PI = 2.0 * np.pi
-# Offsets in the plant vector ``pp`` (dpexp.layout.PLANT).
+# Offsets in the plant vector ``pp`` (dpexp.numerics.layout.PLANT).
 P_D, P_VC, P_RHO = PLANT.offsets("D", "v_c", "rho_air")
 P_WIND_SPEED, P_WIND_COS, P_WIND_SIN = PLANT.offsets("wind_speed", "wind_cos", "wind_sin")
 P_AF, P_AL, P_SL, P_LOA, P_WIND_DELTA = PLANT.offsets("AF", "AL", "sL", "Loa", "wind_delta")
@@ -25,16 +25,16 @@ P_CDT, P_CDL_BOW, P_CDL_STERN = PLANT.offsets("CDt", "CDl_bow", "CDl_stern")
 P_XF, P_XF_L, P_XF_B, P_XF_T, P_XF_CD = PLANT.offsets("crossflow", "Lpp", "B", "T", "crossflow_cd")
 XF_STRIPS = 20
 RHO_WATER = 1025.0  # kg/m^3 (MSS crossFlowDrag.m)
-# Offsets in the scratch vector ``w`` (dpexp.layout.SCRATCH; beta_j from W_BETA).
+# Offsets in the scratch vector ``w`` (dpexp.numerics.layout.SCRATCH; beta_j from W_BETA).
 W_TAU, W_A1D, W_D = SCRATCH.offsets("tau", "alpha1_dot", "d")
 W_BIAS, W_DRIFT, W_WIND, W_CUR, W_XFLOW = SCRATCH.offsets("bias", "drift", "wind", "current", "crossflow")
 W_BETA = SCRATCH.offset("beta")
-# Offsets in the controller vector ``ctl`` (dpexp.layout.CONTROL; K_j from R_K).
+# Offsets in the controller vector ``ctl`` (dpexp.numerics.layout.CONTROL; K_j from R_K).
 C_LAW, C_K1, C_K2, C_GAM, C_SIG = CONTROL.offsets("law", "K1", "K2", "Gamma", "sigma")
 C_DZ, C_RHO, C_G1, C_G2, C_TAU = CONTROL.offsets("dead_zone", "rho", "gamma1", "gamma2", "tau")
 R_FAST, R_LOW, R_STEP = CONTROL.offsets("rbf_fast", "rbf_low", "rbf_step")
 R_IH2, R_LKMAX, R_K = CONTROL.offsets("rbf_ih2", "rbf_lkmax", "rbf_K")
-# Offsets in the state x (dpexp.layout.STATE; theta (THETA_ROWS, l) row-major from X_THETA).
+# Offsets in the state x (dpexp.numerics.layout.STATE; theta (THETA_ROWS, l) row-major from X_THETA).
 X_NU, X_B, X_DELTA, X_THETA = STATE.offsets("nu", "b", "delta_hat", "theta")
 # Beyond this the factorised exponentials could overflow or underflow: the generic path is used.
 RBF_LIMIT = 600.0
@@ -42,7 +42,7 @@ RBF_LIMIT = 600.0
 
 @njit(cache=True, inline="always")
 def wrap(e):
-    """e wrapped to [-pi, pi) as dpexp.vessel.wrap; an angle already inside is returned as it is (the
+    """e wrapped to [-pi, pi) as dpexp.physics.vessel.wrap; an angle already inside is returned as it is (the
     modulo, a libm call, only runs outside; inside, the result differs from (e + pi) % 2 pi - pi by at
     most one rounding of e + pi, below 4.5e-16 rad)."""
     if -np.pi <= e < np.pi:
@@ -116,7 +116,7 @@ def law(ctl, centers, iw2, eta, c, s, x, dx, eta_d, w):
     Hu et al. (2019): z1, z2 (eqs. 10-13), alpha1 (eq. 15), alpha1_dot analytic (eq. 14), the Gaussian
     RBF network (eq. 6), tau (eq. 23), h_r (eq. 24), delta_hat_dot (eq. 25), theta_dot with dead zone
     (eq. 26); the baseline (eqs. 36-37) drops the dead zone and h_r. ``eta`` is the position the law
-    sees, c, s = cos, sin of eta[2]; x, ``ctl``: layouts dpexp.layout.STATE, CONTROL (X_*, C_*);
+    sees, c, s = cos, sin of eta[2]; x, ``ctl``: layouts dpexp.numerics.layout.STATE, CONTROL (X_*, C_*);
     ``iw2`` = 1/h_j^2; alpha1_dot goes to w[W_A1D:], beta to w[W_BETA:].
     """
     kind = int(ctl[C_LAW])
@@ -164,7 +164,7 @@ def law(ctl, centers, iw2, eta, c, s, x, dx, eta_d, w):
 
 @njit(cache=True, inline="always")
 def _wind(pp, x, c, s, w):
-    """Blendermann (1994) wind load into w[W_WIND:], as dpexp.environment.wind.wind_force; c, s = cos,
+    """Blendermann (1994) wind load into w[W_WIND:], as dpexp.physics.wind.wind_force; c, s = cos,
     sin psi.
 
     cos(beta_w - psi) and sin(beta_w - psi) come from the stored cos, sin beta_w; cos g and sin |g| from
@@ -199,7 +199,7 @@ def _wind(pp, x, c, s, w):
 
 @njit(cache=True, inline="always")
 def _crossflow(pp, u_r, v_r, r, w):
-    """Cross-flow drag of nu_r into w[W_XFLOW:], as dpexp.environment.current.crossflow_drag."""
+    """Cross-flow drag of nu_r into w[W_XFLOW:], as dpexp.physics.current.crossflow_drag."""
     o = W_XFLOW
     w[o] = w[o + 1] = w[o + 2] = 0.0
     if pp[P_XF] == 0.0:
@@ -238,5 +238,6 @@ def environment_loads(pp, x, c, s, drift, w):
         w[W_D + i] = w[W_BIAS + i] + w[W_DRIFT + i] + w[W_WIND + i] + w[W_CUR + i] + w[W_XFLOW + i]
 
 
-# Offsets above come from dpexp.layout: the numba cache of every function here is keyed on both sources.
+# Offsets above come from dpexp.numerics.layout: the numba cache of every function here is keyed on both
+# sources.
 CACHE_KEYED = key_caches(sys.modules[__name__], (sys.modules[__name__], layout))

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dpexp.control.rbf import rbf
-from dpexp.vessel import rotation, rotation_T_dpsi, wrap
+from dpexp.physics.vessel import rotation, rotation_T_dpsi, wrap
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """The simulation engine: integrate one problem or many (threads), with the run's noise and scratch.
 
-The compiled loop itself is :mod:`dpexp.loop` (numba, ``cache=True``); :mod:`dpexp.reference` is a plain
-numpy implementation of the same loop that tests compare against.
+The compiled loop itself is :mod:`dpexp.core.loop` (numba, ``cache=True``); :mod:`dpexp.core.reference` is a
+plain numpy implementation of the same loop that tests compare against.
 """
 
 from __future__ import annotations
@@ -17,8 +17,19 @@ from typing import NamedTuple
 
 import numpy as np
 
-from dpexp.layout import ACC, HEADING, LOG, PHASORS, SCRATCH, THETA_ROWS, WAVE_ROWS, WAVE_SC, WAVE_SUMS, WORK
-from dpexp.loop import STATUS_OK, run_block
+from dpexp.core.loop import STATUS_OK, run_block
+from dpexp.numerics.layout import (
+    ACC,
+    HEADING,
+    LOG,
+    PHASORS,
+    SCRATCH,
+    THETA_ROWS,
+    WAVE_ROWS,
+    WAVE_SC,
+    WAVE_SUMS,
+    WORK,
+)
 
 AHEAD = 4  # runs per thread submitted ahead of the one a caller of integrate_iter waits for
 BLOCK = 4096  # steps per compiled call (a run over NOISE_CACHE_STEPS also draws its noise per block)
@@ -28,12 +39,12 @@ class Trajectory(NamedTuple):
     """What one integration returns: logs (rows up to the last healthy sample), status, accumulators."""
 
     time: np.ndarray
-    log: np.ndarray  # (N, LOG.size()): columns by name, dpexp.layout.LOG
+    log: np.ndarray  # (N, LOG.size()): columns by name, dpexp.numerics.layout.LOG
     theta: np.ndarray  # (N, THETA_ROWS, l)
     status: str
     steps: int
-    acc: np.ndarray  # dpexp.layout.ACC
-    x: np.ndarray  # final state, dpexp.layout.STATE
+    acc: np.ndarray  # dpexp.numerics.layout.ACC
+    x: np.ndarray  # final state, dpexp.numerics.layout.STATE
 
 
 def noise_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator, np.random.Generator]:
@@ -78,7 +89,7 @@ def _readonly(a: np.ndarray) -> np.ndarray:
 
 
 def workspace(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The scratch arrays of one run (dpexp.layout): rows WORK of a common width, and the wave state
+    """The scratch arrays of one run (dpexp.numerics.layout): rows WORK of a common width, and the wave state
     (rows WAVE_ROWS, K) and phasors (rows PHASORS, K)."""
     p = problem
     width = max(p.x0.shape[0], SCRATCH.size(beta=p.widths.shape[0]), WAVE_SUMS.size(), WAVE_SC.size(),
@@ -91,7 +102,7 @@ Sink = Callable[[np.ndarray, np.ndarray, np.ndarray], None]  # (time, log rows, 
 
 
 def integrate(problem, progress: Callable[[int], None] | None = None, sink: Sink | None = None) -> Trajectory:
-    """Run the closed loop of ``problem`` (a dpexp.problem.Problem) to its end or to a divergence.
+    """Run the closed loop of ``problem`` (a dpexp.core.problem.Problem) to its end or to a divergence.
 
     Parameters
     ----------

@@ -1,6 +1,6 @@
 """The compiled closed loop (numba): one block of fixed-step RK4 steps of plant, environment, sensors
-and control law; the layouts of its arrays are declared in dpexp.layout. dpexp.engine drives it;
-dpexp.reference is the plain numpy implementation of the same loop that tests compare against.
+and control law; the layouts of its arrays are declared in dpexp.numerics.layout. dpexp.core.engine drives it;
+dpexp.core.reference is the plain numpy implementation of the same loop that tests compare against.
 
 One step (README physics): at t_k the environment's held parts (bias noise, wave drift, sensor sample)
 are formed; the measurement eta_LF + eta_WF + noise passes the exactly discretised filter chain; then
@@ -8,7 +8,7 @@ RK4 integrates eta, nu, the bias b and the law's adaptive state together, the la
 filtered eta and the true low-frequency nu at every stage. Without any sensor effect
 (``Problem.sampled`` False) the law sees the true state at every stage: a continuous closed loop.
 
-Every array the loop touches is borrowed (dpexp.borrow), so no reference counting happens per step.
+Every array the loop touches is borrowed (dpexp.numerics.borrow), so no reference counting happens per step.
 """
 
 from __future__ import annotations
@@ -18,14 +18,13 @@ import sys
 import numpy as np
 from numba import njit
 
-from dpexp import borrow as borrow_module
-from dpexp import kernels, kernels_waves
-from dpexp import layout as layout_module
-from dpexp.borrow import borrow
-from dpexp.jitcache import key_caches
-from dpexp.kernels import environment_loads, law, wrap
-from dpexp.kernels_waves import wave_init, wave_step
-from dpexp.layout import (
+from dpexp.control import kernels
+from dpexp.control.kernels import environment_loads, law, wrap
+from dpexp.numerics import borrow as borrow_module
+from dpexp.numerics import layout as layout_module
+from dpexp.numerics.borrow import borrow
+from dpexp.numerics.jitcache import key_caches
+from dpexp.numerics.layout import (
     ACC,
     HEADING,
     LOG,
@@ -38,8 +37,10 @@ from dpexp.layout import (
     WAVE_SUMS,
     WORK,
 )
+from dpexp.physics import kernels_waves
+from dpexp.physics.kernels_waves import wave_init, wave_step
 
-# Named offsets (compile-time constants) of the layouts the loop reads (dpexp.layout).
+# Named offsets (compile-time constants) of the layouts the loop reads (dpexp.numerics.layout).
 P_MINV, P_D, P_VC, P_TINV, P_E = PLANT.offsets("Minv", "D", "v_c", "Tb_inv", "E_b")
 W_TAU, W_A1D, W_D, W_F = SCRATCH.offsets("tau", "alpha1_dot", "d", "force")
 W_BIAS, W_DRIFT, W_WIND, W_CUR, W_XFLOW = SCRATCH.offsets("bias", "drift", "wind", "current", "crossflow")
@@ -52,9 +53,9 @@ L_ETAC, L_NUC, L_A1D, L_DELTA = LOG.offsets("controller/eta", "controller/nu", "
 L_BIAS, L_DRIFT, L_WIND, L_CUR, L_XFLOW = LOG.offsets(
     *(f"disturbance_parts/{part}" for part in ("bias", "drift", "wind", "current", "crossflow")))
 L_WF = LOG.offset("eta_wf")
-# Rows of the per-run workspace (dpexp.engine.workspace; layout WORK): the RK4 slopes and stage, the
+# Rows of the per-run workspace (dpexp.core.engine.workspace; layout WORK): the RK4 slopes and stage, the
 # scratch w, the held short vectors, the wave sums, the filter's next state, the wave scalars
-# (dpexp.kernels_waves), the held eta_c's and the step's HEADING.
+# (dpexp.physics.kernels_waves), the held eta_c's and the step's HEADING.
 R_K1, R_K2, R_K3, R_K4, R_XS, R_W = WORK.offsets("k1", "k2", "k3", "k4", "stage", "scratch")
 R_ETAC, R_MEAS, R_WF, R_DRIFT, R_WB = WORK.offsets("eta_c", "meas", "eta_wf", "drift", "w_b")
 R_CS, R_WOUT, R_FNEW = WORK.offsets("heading_c", "wave_sums", "filter_new")
@@ -114,7 +115,7 @@ def _cos_sin(psi, cs0):
 @njit(cache=True, inline="always")
 def _memory(x, dx, w, c, s, pp, fm, base):
     """Fluid memory: mu_i = sum_j C_ij x_ij subtracted from the force sum, x_ij_dot = A_ij x_ij +
-    B_ij nu_r,j for the state-space fits (dpexp.problem.memory_arrays; rows of ``idx``: layout
+    B_ij nu_r,j for the state-space fits (dpexp.core.problem.memory_arrays; rows of ``idx``: layout
     MEMORY_PAIR), states from x[base] (STATE's memory)."""
     idx, A, B, C = fm
     nu_r0 = x[X_NU] - (c * pp[P_VC] + s * pp[P_VC + 1])
@@ -164,13 +165,13 @@ def run_block(k0, k1, n_steps, log_every, row0, dt, x, xf, acc, noise_s, noise_b
     """Advance steps k0..k1-1 (and log t_{n_steps} when k1 == n_steps); returns (status, steps done).
 
     Sample k // log_every goes to row k // log_every - ``row0`` of ``log``/``log_theta``: the whole run's
-    log with ``row0`` = 0, or a buffer of one block's samples (dpexp.engine's streamed runs).
+    log with ``row0`` = 0, or a buffer of one block's samples (dpexp.core.engine's streamed runs).
 
     ``x`` (state, layout STATE), ``xf`` (filter states, (3, order)), ``acc`` (ACC) and the workspaces
     ``work`` (rows WORK) and ``wstate``, ``wphase`` (the wave state: rows WAVE_ROWS, PHASORS) are updated
     in place; noise rows are the block's standard normal draws; ``log``/``log_theta`` are the run's
     preallocated logs (columns LOG; (3, l) weights); ``iw2`` = 1 / h_j^2. Every array is the caller's,
-    so the loop works on borrowed views (dpexp.borrow).
+    so the loop works on borrowed views (dpexp.numerics.borrow).
     """
     x, xf, acc, noise_s, noise_b = borrow(x), borrow(xf), borrow(acc), borrow(noise_s), borrow(noise_b)
     log, log_theta, v, ws, wz = borrow(log), borrow(log_theta), borrow(work), borrow(wstate), borrow(wphase)
@@ -286,7 +287,7 @@ def _healthy(x, max_pos, max_vel):
             and abs(x[X_NU]) <= max_vel and abs(x[X_NU + 1]) <= max_vel and abs(x[X_NU + 2]) <= max_vel)
 
 
-# run_block inlines kernels from other files and every kernel reads dpexp.layout: the numba cache of
-# each compiled function here is keyed on all these sources (dpexp.jitcache).
+# run_block inlines kernels from other files and every kernel reads dpexp.numerics.layout: the numba cache of
+# each compiled function here is keyed on all these sources (dpexp.numerics.jitcache).
 KERNEL_MODULES = (sys.modules[__name__], kernels, kernels_waves, borrow_module, layout_module)
 CACHE_KEYED = key_caches(sys.modules[__name__], KERNEL_MODULES)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dpexp.layout import ACC
+from dpexp.numerics.layout import ACC
 
 AXES = ("north", "east", "yaw")
 DOFS = ("surge", "sway", "yaw")
@@ -36,7 +36,7 @@ def compute_metrics(acc: np.ndarray, steps: int, dt: float, theta: np.ndarray | 
     Parameters
     ----------
     acc : ndarray
-        The engine's accumulators (layout dpexp.layout.ACC).
+        The engine's accumulators (layout dpexp.numerics.layout.ACC).
     steps, dt :
         Steps integrated and the step (s); the simulated horizon is steps * dt.
     theta : ndarray (3, l) or None

@@ -12,13 +12,13 @@ from typing import NamedTuple
 import numpy as np
 from scipy import signal
 
+from dpexp.config.schema import Config, OpenLoopConfig, ProposedConfig
+from dpexp.control.kernels import LAW_BASELINE, LAW_OPEN, LAW_PROPOSED, RBF_LIMIT
 from dpexp.control.rbf import rbf_centers
-from dpexp.environment.bias import noise_gain
-from dpexp.environment.current import current_velocity
-from dpexp.environment.wind import BLENDERMANN, RHO_AIR, wind_velocity_towards
-from dpexp.kernels import LAW_BASELINE, LAW_OPEN, LAW_PROPOSED, RBF_LIMIT
-from dpexp.layout import CONTROL, MEMORY_PAIR, PLANT, STATE, WAVE_TABLE, state_tail
-from dpexp.schema import Config, OpenLoopConfig, ProposedConfig
+from dpexp.numerics.layout import CONTROL, MEMORY_PAIR, PLANT, STATE, WAVE_TABLE, state_tail
+from dpexp.physics.bias import noise_gain
+from dpexp.physics.current import current_velocity
+from dpexp.physics.wind import BLENDERMANN, RHO_AIR, wind_velocity_towards
 
 LAWS = {"open_loop": LAW_OPEN, "proposed": LAW_PROPOSED, "baseline": LAW_BASELINE}
 RBF_INPUTS = CONTROL.width("rbf_low")  # the NN input s = [nu; alpha1_dot]: one centre coordinate each
@@ -27,7 +27,7 @@ RBF_INPUTS = CONTROL.width("rbf_low")  # the NN input s = [nu; alpha1_dot]: one 
 class Plant(NamedTuple):
     """Plant and environment parameters for the compiled kernels (SI)."""
 
-    pp: np.ndarray  # the flat plant vector, layout dpexp.layout.PLANT
+    pp: np.ndarray  # the flat plant vector, layout dpexp.numerics.layout.PLANT
     w_omega: np.ndarray
     w_dir: np.ndarray
     w_cos: np.ndarray
@@ -76,7 +76,7 @@ class Problem:
     max_pos: float
     max_vel: float
     seed: int
-    waves: object | None  # dpexp.environment.wave_field.WaveField, or None
+    waves: object | None  # dpexp.physics.wave_field.WaveField, or None
     wave_model: str
 
 
@@ -122,7 +122,7 @@ def _sensors(cfg: Config, waves_on: bool) -> tuple[Sensors, np.ndarray]:
 
 
 def controller_vector(ctl) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The law's parameters in the engine's layout (dpexp.layout.CONTROL, the RBF data of
+    """The law's parameters in the engine's layout (dpexp.numerics.layout.CONTROL, the RBF data of
     :func:`rbf_fields` included), centres (l, 6) and widths (l,)."""
     values: dict[str, object] = {"law": LAWS[ctl.name]}
     if isinstance(ctl, OpenLoopConfig):
@@ -138,7 +138,7 @@ def controller_vector(ctl) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def rbf_fields(centers: np.ndarray, widths: np.ndarray) -> dict[str, object]:
-    """The factorised-RBF data of dpexp.kernels.rbf by CONTROL field (rbf_fast, rbf_low, rbf_step,
+    """The factorised-RBF data of dpexp.control.kernels.rbf by CONTROL field (rbf_fast, rbf_low, rbf_step,
     rbf_ih2, rbf_lkmax, rbf_K); empty without nodes.
 
     rbf_fast is 1 when the centres are a per-dimension linspace kappa_j = low + j step and all widths are
@@ -159,7 +159,8 @@ def rbf_fields(centers: np.ndarray, widths: np.ndarray) -> dict[str, object]:
 
 
 def plant_vector(cfg: Config) -> np.ndarray:
-    """The plant and environment parameters of a validated config in the layout dpexp.layout.PLANT."""
+    """The plant and environment parameters of a validated config in the layout
+    dpexp.numerics.layout.PLANT."""
     ship, sea = cfg.ship, cfg.sea
     coef = BLENDERMANN[ship.wind.vessel_type]
     w = ship.wind
@@ -184,11 +185,11 @@ def _plant(cfg: Config, field, memory) -> Plant:
 
 
 def memory_arrays(memory) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The fluid-memory state-space fits of a dpexp.hydro.FluidMemory (or None) as flat arrays:
+    """The fluid-memory state-space fits of a dpexp.physics.hydro.FluidMemory (or None) as flat arrays:
     mu_i = sum_j C_ij x_ij, x_ij_dot = A_ij x_ij + B_ij nu_r,j: the radiation memory of Cummins (1962) as the
     state-space fits of MSS's FDI toolbox (Perez & Fossen 2009, Modeling, Identification and Control 30(1)),
     stored in MSS *ABC.mat.
-    The index has one row per pair, columns dpexp.layout.MEMORY_PAIR."""
+    The index has one row per pair, columns dpexp.numerics.layout.MEMORY_PAIR."""
     idx, A, B, C = [], [], [], []
     off = aoff = 0
     for (i, j), (Ar, Br, Cr) in sorted((memory.pairs if memory is not None else {}).items()):
@@ -240,9 +241,9 @@ def _build_wave_arrays(field) -> tuple:
 
 def build_problem(cfg: Config, field=None, wave_model: str = "none", memory=None) -> Problem:
     """The numeric problem of a validated config; ``field`` is the run's wave field (or None),
-    ``memory`` its fluid-memory fit (a dpexp.hydro.FluidMemory, or None).
+    ``memory`` its fluid-memory fit (a dpexp.physics.hydro.FluidMemory, or None).
 
-    State x: layout dpexp.layout.STATE (eta, nu, b, delta_hat, theta (3, l), fluid-memory states).
+    State x: layout dpexp.numerics.layout.STATE (eta, nu, b, delta_hat, theta (3, l), fluid-memory states).
     """
     sim = cfg.sim
     deg = np.array([1.0, 1.0, np.pi / 180])

@@ -1,10 +1,10 @@
 """A plain numpy implementation of the closed loop, step by step: the oracle of the compiled engine.
 
-The same loop as :mod:`dpexp.loop` (README physics), the same fixed-step RK4, the same
+The same loop as :mod:`dpexp.core.loop` (README physics), the same fixed-step RK4, the same
 held measurement, bias noise and wave terms, and the same random numbers (engine.noise_streams, drawn in
-blocks of engine.BLOCK steps), but every term comes from the numpy modules: dpexp.vessel (the
-low-frequency model), dpexp.control.proposed (the law, Hu et al. 2019, eqs. 10-26), dpexp.environment
-(wind, current, bias) and dpexp.environment.waves (wave_frequency_motion, mean_drift and newman_drift
+blocks of engine.BLOCK steps), but every term comes from the numpy modules: dpexp.physics.vessel (the
+low-frequency model), dpexp.control.proposed (the law, Hu et al. 2019, eqs. 10-26), dpexp.physics
+(wind, current, bias) and dpexp.physics.waves (wave_frequency_motion, mean_drift and newman_drift
 with exact trigonometry, no phasor recurrence), and the filters of problem.filter_chain (scipy).
 It is about three orders of magnitude slower than the engine; tests run it on short horizons.
 """
@@ -15,19 +15,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dpexp import engine as eng
+from dpexp.config.schema import Config, OpenLoopConfig, ProposedConfig
 from dpexp.control import open_loop
 from dpexp.control.baseline import baseline
 from dpexp.control.proposed import NNLaw, update
 from dpexp.control.rbf import rbf_centers
-from dpexp.environment.bias import bias_rhs, noise_gain
-from dpexp.environment.current import crossflow_drag, current_velocity, relative_velocity
-from dpexp.environment.wave_field import mean_drift, newman_drift, wave_frequency_motion
-from dpexp.environment.wind import BLENDERMANN, wind_force, wind_velocity_towards
-from dpexp.layout import ACC, LOG, STATE, THETA_ROWS, state_tail
-from dpexp.problem import filter_chain
-from dpexp.schema import Config, OpenLoopConfig, ProposedConfig
-from dpexp.vessel import Vessel, rotation, vessel_rhs, wrap
+from dpexp.core import engine as eng
+from dpexp.core.problem import filter_chain
+from dpexp.numerics.layout import ACC, LOG, STATE, THETA_ROWS, state_tail
+from dpexp.physics.bias import bias_rhs, noise_gain
+from dpexp.physics.current import crossflow_drag, current_velocity, relative_velocity
+from dpexp.physics.vessel import Vessel, rotation, vessel_rhs, wrap
+from dpexp.physics.wave_field import mean_drift, newman_drift, wave_frequency_motion
+from dpexp.physics.wind import BLENDERMANN, wind_force, wind_velocity_towards
 
 DEG = np.array([1.0, 1.0, np.pi / 180])
 
@@ -175,9 +175,9 @@ def _healthy(x: np.ndarray, max_pos: float, max_vel: float) -> bool:
 
 def integrate_reference(cfg: Config, field=None, memory=None) -> eng.Trajectory:
     """Run the closed loop of a validated ``cfg`` with numpy, step by step; ``field`` is the run's
-    WaveField (or None), as dpexp.runner.wave_field draws it, ``memory`` its fluid-memory fit (or None).
+    WaveField (or None), as dpexp.apps.runner.wave_field draws it, ``memory`` its fluid-memory fit (or None).
     Returns what engine.integrate returns."""
-    from dpexp.problem import build_problem
+    from dpexp.core.problem import build_problem
 
     prob = build_problem(cfg, field, memory=memory)  # the run's scalars (steps, bands, x0): no kernel code
     lp = _loop(cfg, memory)

@@ -1,0 +1,5 @@
+"""Files: atomic writes and locks (``atomic``), the HDF5 writer (``h5writer``), run files and metrics.json
+(``store``), and write faults and exit codes (``faults``).
+
+May import the layers below: dpexp.numerics, dpexp.physics, dpexp.control, dpexp.config and dpexp.core.
+"""

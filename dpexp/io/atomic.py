@@ -4,7 +4,7 @@ A killed process leaves either the old file, the new one, or a stray temporary
 ``.<name>~<machine>-<pid>-<random>.tmp`` that readers ignore. The temporary names its owner: the
 process id and a token of the machine it runs on (kernel boot, pid namespace, host name), so
 :func:`owner_gone` can tell a temporary whose writer was killed (removed by
-:func:`dpexp.sweep.clean_temporaries`) from one that another live process is writing right now.
+:func:`dpexp.apps.sweep.clean_temporaries`) from one that another live process is writing right now.
 """
 
 from __future__ import annotations
@@ -77,7 +77,7 @@ def owner_gone(tmp: Path, now: float | None = None) -> bool:
 
 def _named(err: OSError, path: Path, tmp: Path) -> OSError:
     """``err`` naming ``path`` (the file the caller asked for) instead of the temporary, marked as
-    an error while writing (``err.writing``, read by dpexp.faults.fault_line)."""
+    an error while writing (``err.writing``, read by dpexp.io.faults.fault_line)."""
     if err.errno and err.filename in (None, str(tmp), tmp):
         err = type(err)(err.errno, err.strerror or os.strerror(err.errno), str(path))
     err.writing = True
@@ -148,3 +148,11 @@ def locked(path: Path, waiting: str | None = None) -> Iterator[None]:
             del held[key]
     finally:
         os.close(fd)  # closing the descriptor releases the lock
+
+
+def disk_errno(err: BaseException) -> int | None:
+    """The errno of an OSError, or the one HDF5 quotes in its message ("errno = 28"), else None."""
+    if isinstance(err, OSError) and err.errno:
+        return err.errno
+    found = re.search(r"errno = (\d+)", str(err))
+    return int(found.group(1)) if found else None

@@ -1,7 +1,8 @@
 """Write faults and interrupts: one line naming the path and the cause, the pre-run probe of the
 output location, and the exit codes.
 
-Exit codes: 2 when the output location is unusable before anything starts (:func:`check_output`),
+Exit codes: 2 when the output location is unusable before anything starts
+(:func:`dpexp.apps.precheck.check_output`, which probes it with :func:`probe_writable`),
 1 for a fault during a run, 130 for Ctrl-C (dpexp.cli.main prints ``dpexp: interrupted``).
 """
 
@@ -10,18 +11,16 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
-import re
 import time
 from pathlib import Path
 
-from dpexp.atomic import temporary_name
+from dpexp.io.atomic import disk_errno, temporary_name
 
 EXIT_FAULT = 1
 EXIT_UNUSABLE = 2
 EXIT_INTERRUPTED = 130
 PROBE_BYTES = 64 << 10  # written by the probe: room for Hydra's .hydra files and the log
 _STARTED = [False]
-_OTHER_CONFIG = {"--config-name", "-cn", "--config-path", "-cp", "--config-dir", "-cd"}
 
 
 class OutputError(ValueError):
@@ -48,17 +47,9 @@ def started() -> bool:
     return _STARTED[0]
 
 
-def disk_errno(err: BaseException) -> int | None:
-    """The errno of an OSError, or the one HDF5 quotes in its message ("errno = 28"), else None."""
-    if isinstance(err, OSError) and err.errno:
-        return err.errno
-    found = re.search(r"errno = (\d+)", str(err))
-    return int(found.group(1)) if found else None
-
-
 def fault_line(err: BaseException, path: str | Path | None = None) -> str:
     """One line for ``err``: ``cannot write PATH: CAUSE`` for an error while writing (an OSError
-    marked by dpexp.atomic, or an HDF5 error quoting an errno), ``PATH: CAUSE`` for another OSError,
+    marked by dpexp.io.atomic, or an HDF5 error quoting an errno), ``PATH: CAUSE`` for another OSError,
     else ``Type: first line of the message``."""
     code = disk_errno(err)
     where = path if path is not None else getattr(err, "filename", None)
@@ -83,7 +74,7 @@ def config_line(err: BaseException) -> str:
 def probe_writable(directory: Path) -> None:
     """Raise OSError unless files can be written in ``directory``, or, where it does not exist yet,
     in its nearest existing ancestor (which must then be a directory): a probe file, named like a
-    temporary of this process (dpexp.atomic), is created there exclusively, PROBE_BYTES are
+    temporary of this process (dpexp.io.atomic), is created there exclusively, PROBE_BYTES are
     written to it and it is removed."""
     base = Path(os.path.abspath(directory))
     while not base.exists() and base != base.parent:
@@ -104,34 +95,6 @@ def probe_writable(directory: Path) -> None:
         probe.unlink(missing_ok=True)
 
 
-def check_output(args: list[str]) -> None:
-    """Before ``dpexp run ARGS`` starts Hydra: raise OutputError (one line naming the key) unless the
-    run's directory (``hydra.run.dir``; a multirun's ``hydra.sweep.dir``) can be written. A config
-    that does not compose is left to the pre-check, which names the bad override."""
-    if any(a.split("=")[0] in _OTHER_CONFIG for a in args):
-        return  # another primary config: Hydra's own error, if any, is one line (dpexp.cli.main)
-    multirun = "-m" in args or "--multirun" in args
-    key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
-    overrides = [a for a in args if not a.startswith("-")]
-    try:
-        from hydra.core.override_parser.overrides_parser import OverridesParser
-
-        from dpexp.api import compose
-
-        fixed = [o.input_line for o in OverridesParser.create().parse_overrides(overrides)
-                 if not o.is_sweep_override()]
-        hydra = compose(fixed, return_hydra_config=True).hydra
-        directory = Path(str(hydra.sweep.dir if multirun else hydra.run.dir))
-    except Exception:  # noqa: BLE001 - any composition error is the pre-check's to report
-        return
-    named = key if any(a.split("=")[0].lstrip("+") == key for a in overrides) else "paths.runs"
-    try:
-        probe_writable(directory)
-    except OSError as err:
-        raise OutputError(f"{named}: cannot write {directory}: {err.strerror or err}; choose a "
-                          "writable directory") from None
-
-
 def shown(path: str | Path) -> str:
     """``path`` relative to the working directory when it lies inside it, else as it is."""
     rel = os.path.relpath(path) if os.path.isabs(path) else str(path)
@@ -145,8 +108,8 @@ def record_failure(run_dir: Path, overrides: list[str], err: BaseException) -> s
     else ``dpexp: failed: Type: message (details in .../error.txt)``."""
     import traceback
 
-    from dpexp.atomic import atomic_write
-    from dpexp.store import write_metrics
+    from dpexp.io.atomic import atomic_write
+    from dpexp.io.store import write_metrics
 
     detail = "".join(traceback.format_exception(err))
     with contextlib.suppress(OSError):  # first: the status matters more than the details
@@ -174,7 +137,7 @@ def clean_interrupted(timeout: float = 2.0) -> int:
         sweep = Path(str(HydraConfig.get().sweep.dir))  # only dead owners' files go: harmless elsewhere
     except Exception:  # noqa: BLE001 - no sweep to clean
         return 0
-    from dpexp.atomic import TMP_SUFFIX, owner_gone
+    from dpexp.io.atomic import TMP_SUFFIX, owner_gone
 
     removed, deadline = 0, time.monotonic() + timeout
     try:  # a second Ctrl-C only cuts this short

@@ -1,4 +1,4 @@
-"""A new HDF5 run file written with h5py's low-level API, safe on every error path (dpexp.store.write_run).
+"""A new HDF5 run file written with h5py's low-level API, safe on every error path (dpexp.io.store.write_run).
 
 h5py's high-level objects cost several times more for the ~20 datasets and ~60 attributes of a run;
 the file holds exactly what they would write, and h5py reads it as usual.

@@ -1,6 +1,6 @@
 """HDF5 run files (``run.h5``, schema version 1) and ``metrics.json``: atomic writes and a reader.
 
-Every file is written atomically (dpexp.atomic), so a killed process never leaves a partial run file.
+Every file is written atomically (dpexp.io.atomic), so a killed process never leaves a partial run file.
 """
 
 from __future__ import annotations
@@ -19,10 +19,9 @@ import numpy as np
 import yaml
 from omegaconf import DictConfig, OmegaConf
 
-from dpexp import __version__
-from dpexp.atomic import atomic_write
-from dpexp.faults import disk_errno
-from dpexp.h5writer import Writer
+from dpexp._version import __version__
+from dpexp.io.atomic import atomic_write, disk_errno
+from dpexp.io.h5writer import Writer
 
 SCHEMA_VERSION = 1
 
@@ -55,13 +54,13 @@ def write_run(path: str | Path, result: RunResult, compression: str = "none") ->
     """Write ``result`` to ``path`` (run.h5) atomically; metrics go to the /metrics group's attributes.
 
     ``compression`` "gzip" compresses the large datasets (level 4, shuffled); "none" writes them raw.
-    The file is written through h5py's low-level API (:class:`dpexp.h5writer.Writer`), several times
+    The file is written through h5py's low-level API (:class:`dpexp.io.h5writer.Writer`), several times
     faster than its high-level objects for the ~20 datasets and ~60 attributes of a run.
     A failure while writing (a full disk, say) leaves no file and no temporary, every HDF5 object
     closed, and raises OSError(errno, strerror, path) whenever the cause has an errno.
     """
     root = root_attributes(result)
-    # the data, its strings and room for the metadata: reserved before HDF5 writes (dpexp.h5writer.reserve)
+    # the data, its strings and room for the metadata: reserved before HDF5 writes (dpexp.io.h5writer.reserve)
     reserve = sum(v.nbytes for v in result.signals.values()) + len(result.config) * 2 + (64 << 10)
 
     def write(tmp: Path) -> None:

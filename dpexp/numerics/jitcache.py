@@ -1,8 +1,8 @@
 """numba's on-disk cache keyed on every source a compiled function depends on.
 
 numba stamps a cached function with its own file's modification time and size only. The kernels read
-their offsets from dpexp.layout as compile-time constants, and dpexp.loop.run_block inlines kernels from
-other files, so after an edit there numba would silently load code compiled with the old values.
+their offsets from dpexp.numerics.layout as compile-time constants, and dpexp.core.loop.run_block inlines
+kernels from other files, so after an edit there numba would silently load code compiled with the old values.
 :func:`key_caches` makes the stamp (numba.core.caching.IndexDataCacheFile._source_stamp) of every
 compiled function of a module a hash of all the sources it depends on.
 """

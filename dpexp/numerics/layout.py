@@ -1,9 +1,9 @@
 """Declared layouts: every packed vector of the compiled loop, declared once by named fields in order.
 
 A :class:`Layout` gives each field's offset (a plain int), slice and size, the vector's total size, and
-named pack/unpack helpers for numpy. The packers (dpexp.problem), the kernels (dpexp.kernels,
-dpexp.kernels_waves, dpexp.loop), the numpy reference, the logger (dpexp.runner) and the metrics use
-these names; no module keeps an offset of its own. A kernel module turns the fields it reads into
+named pack/unpack helpers for numpy. The packers (dpexp.core.problem), the kernels (dpexp.control.kernels,
+dpexp.physics.kernels_waves, dpexp.core.loop), the numpy reference, the logger (dpexp.apps.runner) and the
+metrics use these names; no module keeps an offset of its own. A kernel module turns the fields it reads into
 module-level ints, ``P_MINV = PLANT.offset("Minv")``: numba freezes module globals as compile-time
 constants, so a named offset costs nothing in the loop.
 
@@ -14,7 +14,7 @@ offset is asked for (``STATE.size(theta=3 * l, memory=n)``). The first tail fiel
 (a compile-time constant like any other); a kernel reaches a later one from it and the sizes before it,
 as ``X_THETA + THETA_ROWS * l`` for the memory states.
 
-This module imports numpy only: the config layer (dpexp.budget) reads sizes without loading numba.
+This module imports numpy only: the config layer (dpexp.config.budget) reads sizes without loading numba.
 """
 
 from __future__ import annotations
@@ -147,7 +147,7 @@ def rows(*names: str) -> Layout:
     return Layout(*((name, 1) for name in names))
 
 
-# The flat plant vector ``pp`` (dpexp.problem.plant_vector): M^-1 and D row-major, the earth-fixed
+# The flat plant vector ``pp`` (dpexp.core.problem.plant_vector): M^-1 and D row-major, the earth-fixed
 # current, the wind (speed, cos and sin of the direction it blows towards, Blendermann's areas and
 # coefficients), the air density, the bias's 1/T_b and E_b, the cross-flow drag (on 1 / off 0, hull,
 # Hoerner's C_D). Kernels take this one array, not a tuple of arrays: a tuple argument is copied and
@@ -160,7 +160,7 @@ PLANT = Layout(
     ("crossflow", 1), ("Lpp", 1), ("B", 1), ("T", 1), ("crossflow_cd", 1),
 )
 
-# The controller vector ``ctl`` (dpexp.problem.controller_vector): the law's kind and parameters, then
+# The controller vector ``ctl`` (dpexp.core.problem.controller_vector): the law's kind and parameters, then
 # the data of the factorised RBF network (kernels.rbf): a flag (1: centres on a per-dimension linspace
 # with one width), the lower corner, the step, 1/h^2, the largest |log K_j|, then K_j (l entries).
 CONTROL = Layout(
@@ -170,7 +170,7 @@ CONTROL = Layout(
     tail=("rbf_K",),
 )
 
-# The closed-loop state x (dpexp.problem.build_problem): eta, nu, the earth-fixed bias b, the robust
+# The closed-loop state x (dpexp.core.problem.build_problem): eta, nu, the earth-fixed bias b, the robust
 # estimate delta_hat, then the NN weights theta (THETA_ROWS x l, row-major) and the fluid-memory states.
 STATE = Layout(("eta", 3), ("nu", 3), ("b", 3), ("delta_hat", 1), tail=("theta", "memory"))
 THETA_ROWS = 3  # one row of weights per DOF (surge, sway, yaw)
@@ -192,7 +192,7 @@ SCRATCH = Layout(("tau", 3), ("alpha1_dot", 3), ("d", 3), ("force", 3), ("bias",
 ACC = Layout(("abs_error", 3), ("abs_error_out", 3), ("energy", 3), ("t_out", 1))
 
 # The per-sample log (theta is logged apart, as (3, l) per sample): fields are the run file's signal
-# names (dpexp.runner.UNITS gives their units).
+# names (dpexp.apps.runner.UNITS gives their units).
 LOG = Layout(
     ("eta", 3), ("nu", 3), ("eta_measured", 3), ("controller/eta", 3), ("controller/nu", 3),
     ("controller/alpha1_dot", 3), ("tau", 3), ("disturbance", 3), ("disturbance_parts/bias", 3),
@@ -204,7 +204,7 @@ LOG = Layout(
 # eta_c's for the law).
 HEADING = Layout(("cos", 1), ("sin", 1), ("psi", 1))
 
-# Rows of the per-run workspace (dpexp.engine.workspace): the RK4 slopes and stage, the scratch w, the
+# Rows of the per-run workspace (dpexp.core.engine.workspace): the RK4 slopes and stage, the scratch w, the
 # held eta_c, measurement, wave motion, drift and bias noise, cos and sin of eta_c, the wave sums, the
 # filter's next state, the wave scalars, and the step's HEADING.
 WORK = rows("k1", "k2", "k3", "k4", "stage", "scratch", "eta_c", "meas", "eta_wf", "drift", "w_b",
@@ -233,7 +233,7 @@ PHASORS = rows("re", "im")
 # surge Im, sway Re, ...), Re, Im of sum_k zeta_k e^{j theta_k} (Newman 1974).
 WAVE_SUMS = Layout(("motion", 3), ("newman_dz", 6), ("newman_z", 2))
 
-# Columns of the fluid-memory index (P, ·) (dpexp.problem.memory_arrays): DOF i of the force, DOF j of
+# Columns of the fluid-memory index (P, ·) (dpexp.core.problem.memory_arrays): DOF i of the force, DOF j of
 # the velocity, the pair's offset among the memory states, its order n, the offset of its A in fm_A.
 MEMORY_PAIR = Layout(("i", 1), ("j", 1), ("offset", 1), ("order", 1), ("a_offset", 1))
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dpexp.vessel import rotation
+from dpexp.physics.vessel import rotation
 
 
 def current_velocity(speed: float, direction_deg: float) -> np.ndarray:

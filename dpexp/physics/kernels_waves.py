@@ -1,10 +1,11 @@
 """Compiled per-step wave terms: wave-frequency motion and drift from cached, contiguous coefficients.
 
-The numpy originals are :func:`dpexp.environment.waves.wave_frequency_motion`, :func:`mean_drift` and
-:func:`newman_drift` (exact trigonometry); :mod:`dpexp.reference` runs them in the same closed loop.
+The numpy originals are :func:`dpexp.physics.waves.wave_frequency_motion`, :func:`mean_drift` and
+:func:`newman_drift` (exact trigonometry); :mod:`dpexp.core.reference` runs them in the same closed loop.
 
 Per-run state is one (WAVE_ROWS.size(), K) array ``ws`` (structure of arrays, one contiguous row per
-quantity: layout dpexp.layout.WAVE_ROWS), the phasors ``wz`` (2, K) and a small vector ``sc`` (WAVE_SC).
+quantity: layout dpexp.numerics.layout.WAVE_ROWS), the phasors ``wz`` (2, K) and a small vector ``sc``
+(WAVE_SC).
 The heading interpolation is linear in the grid position u_k = Psi_k / dh - psi / dh, and every
 component's u moves by the same amount as psi changes: with ds the shift since a reference heading, the
 interpolated coefficient is exactly A_k - ds S_k (S_k the cell's slope) while ds stays in the component's
@@ -21,13 +22,13 @@ import sys
 import numpy as np
 from numba import njit
 
-from dpexp import layout
-from dpexp.jitcache import key_caches
-from dpexp.layout import PHASORS, STATE, WAVE_ROWS, WAVE_SC, WAVE_SUMS, WAVE_TABLE
+from dpexp.numerics import layout
+from dpexp.numerics.jitcache import key_caches
+from dpexp.numerics.layout import PHASORS, STATE, WAVE_ROWS, WAVE_SC, WAVE_SUMS, WAVE_TABLE
 
-# Rows of ``ws`` (dpexp.layout.WAVE_ROWS), of ``sc`` (WAVE_SC), of the step's sums ``out`` (WAVE_SUMS)
-# and columns of the wave table (WAVE_TABLE). The phasors exp(j theta_k) are a separate (2, K) array
-# ``wz`` (rows PHASORS: Re, Im): the per-step loop writes only there, so the compiler can vectorise it
+# Rows of ``ws`` (dpexp.numerics.layout.WAVE_ROWS), of ``sc`` (WAVE_SC), of the step's sums ``out``
+# (WAVE_SUMS) and columns of the wave table (WAVE_TABLE). The phasors exp(j theta_k) are a separate (2, K)
+# array ``wz`` (rows PHASORS: Re, Im): the per-step loop writes only there, so the compiler can vectorise it
 # (one overlap check between ``wz`` and ``ws``). The ship's position is read from the state x (STATE).
 WS_ER, WS_EI, WS_KC, WS_KS = WAVE_ROWS.offsets("rot_re", "rot_im", "k_cos", "k_sin")
 WS_ARE, WS_AIM, WS_SRE, WS_SIM = WAVE_ROWS.offsets("A_re", "A_im", "S_re", "S_im")
@@ -231,5 +232,6 @@ def wave_step(tab, pos, amp, dh, newman, x, c, s, ws, wz, sc, out, wf, drift):
     wf[2] = out[O_MOTION + 2]
 
 
-# Offsets above come from dpexp.layout: the numba cache of every function here is keyed on both sources.
+# Offsets above come from dpexp.numerics.layout: the numba cache of every function here is keyed on both
+# sources.
 CACHE_KEYED = key_caches(sys.modules[__name__], (sys.modules[__name__], layout))

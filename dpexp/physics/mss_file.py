@@ -1,4 +1,4 @@
-"""Reading MSS vessel files for dpexp.hydro safely: every array used checked, content hashed.
+"""Reading MSS vessel files for dpexp.physics.hydro safely: every array used checked, content hashed.
 
 Every problem with a file is one :class:`HydroFileError` (a ValueError) whose message is one line naming
 the file and, where it is about the content, the field of the .mat file (``vessel.motionRAO.amp{2}``).
@@ -11,12 +11,10 @@ from __future__ import annotations
 import hashlib
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from dpexp.hydro import FluidMemory, HydroDB
+from dpexp.physics.hydro_db import DOF3, FluidMemory, HydroDB
 
 MAX_BYTES = 256 << 20  # an MSS vessel file is a few MB; anything far larger is not one
 _SHA: dict[tuple, str] = {}
@@ -135,8 +133,6 @@ def get_array(path: Path, root: object, field: str, ndim: int, shape: tuple | No
 def read_abc(path: Path) -> FluidMemory:
     """Read the surge/sway/yaw pairs of an MSS *ABC.mat fluid-memory file (``vesselABC`` struct);
     HydroFileError (one line naming the field) for a damaged or incomplete fit."""
-    from dpexp.hydro import DOF3, FluidMemory
-
     path = Path(os.path.abspath(path))
     abc = read_struct(path, "vesselABC")
     pairs = {}
@@ -160,8 +156,6 @@ def read_abc(path: Path) -> FluidMemory:
 def read_vessel(path: Path) -> HydroDB:
     """The HydroDB of the ``vessel`` struct of an MSS file, every array used checked (shape, finite,
     grids increasing), without fluid memory and uncorrected."""
-    from dpexp.hydro import DOF3, HydroDB
-
     v = read_struct(path, "vessel")
     try:
         main = {k: float(getattr(v.main, k)) for k in v.main._fieldnames if np.ndim(getattr(v.main, k)) == 0
@@ -188,7 +182,7 @@ def read_vessel(path: Path) -> HydroDB:
 def input_hashes(db: HydroDB, hydro_file: str, fluid_memory: bool) -> dict[str, str]:
     """Path -> sha256 of the input files a run read (:func:`input_files`), the hashes of the content as
     loaded into ``db`` (its vessel file and, with fluid memory, its *ABC.mat fit). Stored in run.h5 as
-    the ``inputs`` attribute so that resuming tells a changed file (dpexp.sweep.reusable)."""
+    the ``inputs`` attribute so that resuming tells a changed file (dpexp.apps.sweep.reusable)."""
     files = input_files(hydro_file, fluid_memory)
     inputs = {str(files[0]): db.sha256}
     if fluid_memory and db.fluid_memory is not None:

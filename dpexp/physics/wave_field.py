@@ -1,7 +1,7 @@
 """The per-run wave field: every drawn component's RAO and drift on a fine periodic grid of relative
 heading, and the numpy reference of what it gives: wave-frequency motion, mean and slowly varying drift.
 
-Conventions as in :mod:`dpexp.environment.waves` (relative heading beta_k = (Psi_k - psi) mod 2 pi, 0 =
+Conventions as in :mod:`dpexp.physics.waves` (relative heading beta_k = (Psi_k - psi) mod 2 pi, 0 =
 following sea, pi = head sea).
 """
 
@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from dpexp.environment.waves import WaveComponents, phases
+from dpexp.physics.waves import WaveComponents, phases
 
 
 def relative_heading(components: WaveComponents, psi: float) -> np.ndarray:
@@ -80,7 +80,7 @@ def wave_field_from_hydro(
     heading_step_deg: float = 1.0,
     newman: bool = False,
 ) -> WaveField:
-    """Tabulate a ``dpexp.hydro.HydroDB``'s RAOs and drift for the given components.
+    """Tabulate a ``dpexp.physics.hydro.HydroDB``'s RAOs and drift for the given components.
 
     Uses ``hydro.rao_at`` (``rao_method`` "complex": Re/Im interpolation, or "mss": amplitude and phase)
     and ``hydro.drift_at`` (``drift_method`` "interp" or "mss_floor") at every grid heading. The 1-deg
@@ -88,7 +88,7 @@ def wave_field_from_hydro(
     and "interp" lookups exactly. "mss_floor" floors the relative heading only: MSS's blend of the two grid
     vessel headings (with its swapped input) depends on psi separately and is not representable here.
     """
-    from dpexp.hydro import drift_at, rao_at
+    from dpexp.physics.hydro import drift_at, rao_at
 
     heads = heading_grid(heading_step_deg)
     k = len(components)

@@ -24,8 +24,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import i1e, k1e
 
-from dpexp.environment.wave_field import WaveField, heading_grid
-from dpexp.environment.waves import G, WaveComponents
+from dpexp.physics.wave_field import WaveField, heading_grid
+from dpexp.physics.waves import G, WaveComponents
 
 RHO = 1025.0  #: sea water density, kg/m^3 (as in the MSS vessel files' ``main.rho``)
 

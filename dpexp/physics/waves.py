@@ -8,11 +8,12 @@ Conventions (the same everywhere in dpexp):
 * Relative wave heading beta_k = (Psi_k - psi) mod 2 pi in [0, 2 pi): 0 = following sea (waves travel
   towards the bow), pi = head sea, pi/2 = waves travelling towards starboard (coming from port).
   This is MSS's ``beta_wave - psi`` with "0 following sea, pi head sea" (MSS ``waveMotionRAO.m``;
-  Fossen 2021, sec. 10.2) and the heading convention of the ShipX/WAMIT tables read by ``dpexp.hydro``.
+  Fossen 2021, sec. 10.2) and the heading convention of the ShipX/WAMIT tables read by
+  ``dpexp.physics.hydro``.
 
 The per-run wave field (RAO and drift tables per component) and the wave-frequency motion and drift it
-gives are in ``dpexp.environment.wave_field``; the built-in RAO/drift model for hulls without tables is
-in ``dpexp.environment.wave_response``.
+gives are in ``dpexp.physics.wave_field``; the built-in RAO/drift model for hulls without tables is
+in ``dpexp.physics.wave_response``.
 """
 
 from __future__ import annotations

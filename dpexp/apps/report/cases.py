@@ -7,7 +7,7 @@ Example 2 (semisubmersible, sea state 3), with the paper's parameters (the confi
 Reuse rule: ``<out>/<case>/run.h5`` (seed 0) or ``<out>/<case>/seed_<k>/run.h5`` (seed k > 0) is reused
 when it can be read, its root attribute ``config`` (the resolved YAML) equals the config that would be
 run now and the input files it recorded have the same content; otherwise (missing, unreadable, stale)
-the case is simulated again and the file replaced (atomically, by :func:`dpexp.store.write_run`).
+the case is simulated again and the file replaced (atomically, by :func:`dpexp.io.store.write_run`).
 """
 
 from __future__ import annotations
@@ -71,7 +71,7 @@ def run_dir(out: Path, case: Case, seed: int) -> Path:
 
 def stored_config(path: Path) -> str | None:
     """The resolved YAML stored in a run file, or None if the file is missing or unreadable."""
-    from dpexp.store import RunFileError, read_header
+    from dpexp.io.store import RunFileError, read_header
 
     try:
         return read_header(path).config
@@ -92,9 +92,9 @@ class Job:
     @property
     def reusable(self) -> bool:
         """The run file exists, can be read, was made from this config and from input files with the
-        content they have now (dpexp.sweep.inputs_unchanged); an unreadable one is said in one line."""
-        from dpexp.store import RunFileError, read_header
-        from dpexp.sweep import inputs_unchanged
+        content they have now (dpexp.apps.sweep.inputs_unchanged); an unreadable one is said in one line."""
+        from dpexp.apps.sweep import inputs_unchanged
+        from dpexp.io.store import RunFileError, read_header
 
         if not self.path.is_file():
             return False
@@ -108,8 +108,8 @@ class Job:
 
 def plan(out: Path, duration: float, seeds: int) -> list[Job]:
     """Every (case, seed) job of the report, composed now (seeds 0 .. seeds-1)."""
-    from dpexp.api import compose
-    from dpexp.store import config_text
+    from dpexp.apps.api import compose
+    from dpexp.io.store import config_text
 
     jobs = []
     for case in CASES:
@@ -122,9 +122,9 @@ def plan(out: Path, duration: float, seeds: int) -> list[Job]:
 
 def execute(job: Job) -> None:
     """Simulate one job and write its run.h5 and metrics.json (atomic writes)."""
-    from dpexp.api import compose, simulate
-    from dpexp.metrics import UNITS
-    from dpexp.store import write_metrics, write_run
+    from dpexp.apps.api import compose, simulate
+    from dpexp.core.metrics import UNITS
+    from dpexp.io.store import write_metrics, write_run
 
     result = simulate(compose(job.overrides))
     result.overrides = list(job.overrides)

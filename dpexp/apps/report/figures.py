@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dpexp.store import RunResult
+from dpexp.io.store import RunResult
 
 STYLE = {"proposed": {"color": "C0", "ls": "-", "label": "proposed τ (eqs. 10-26)"},
          "baseline": {"color": "C3", "ls": "--", "label": "baseline τ_com (eqs. 36-37)"}}

@@ -17,15 +17,15 @@ import math
 import sys
 from pathlib import Path
 
-from dpexp.report import cases as cs
-from dpexp.report import table1
-from dpexp.report.args import DEFAULT_OUT, USAGE, BadInputError, parse_report_args
+from dpexp.apps.report import cases as cs
+from dpexp.apps.report import table1
+from dpexp.apps.report.args import DEFAULT_OUT, USAGE, BadInputError, parse_report_args
 
 
 def _load(jobs: list[cs.Job], run=cs.execute) -> dict[str, list]:
     """Every job's run file, per case key (seed order). A file that cannot be read (truncated, damaged)
     is said in one line on stderr and run again (``run``) before it is read once more."""
-    from dpexp.store import RunFileError, load_run
+    from dpexp.io.store import RunFileError, load_run
 
     runs: dict[str, list] = {c.key: [] for c in cs.CASES}
     for job in jobs:
@@ -147,7 +147,7 @@ def _check_note(first: dict, diag: dict) -> str:
 
 def _notes(runs: dict[str, list], cells, duration: float) -> list[str]:
     """The notes of report.md: each difference from the paper and its known cause (README, known facts)."""
-    from dpexp.report.figures import diagnostics
+    from dpexp.apps.report.figures import diagnostics
 
     first = {k: rs[0] for k, rs in runs.items()}
     diag = {k: diagnostics(r) for k, r in first.items()}
@@ -169,7 +169,7 @@ def report_markdown(out: Path, files: list[Path], ran: list[cs.Job], runs: dict[
     """report.md: runs, horizon, plant fidelity, modelling choices, the tables, the notes, the files."""
     from datetime import datetime, timezone
 
-    from dpexp import __version__
+    from dpexp._version import __version__
 
     now = datetime.now(timezone.utc).isoformat(timespec="seconds")
     lines = ["# dpexp report: Hu, Du & Krstic (2019), Table 1 and Figs. A-E", "",
@@ -205,7 +205,7 @@ def report_markdown(out: Path, files: list[Path], ran: list[cs.Job], runs: dict[
 def run_report(out: Path = DEFAULT_OUT, duration: float = cs.DEFAULT_DURATION, seeds: int = 1,
                progress: bool = True) -> list[Path]:
     """Run or reuse the four cases, then write the tables, the figures and report.md; return the files."""
-    from dpexp.report import figures
+    from dpexp.apps.report import figures
 
     out = Path(out)
     try:
@@ -231,7 +231,7 @@ def run_report(out: Path = DEFAULT_OUT, duration: float = cs.DEFAULT_DURATION, s
 
 
 def _sweep(args: list[str]) -> int:
-    from dpexp.report import sweep_plots
+    from dpexp.apps.report import sweep_plots
 
     if not args or args[0].startswith("-"):
         raise BadInputError("sweep: give the sweep directory: dpexp report sweep DIR [--metric NAME]")

@@ -1,7 +1,7 @@
 """Metric-against-gain plots from a sweep's ``metrics.csv`` (``dpexp report sweep DIR``).
 
 ``metrics.csv`` has one row per run: ``job``, ``run_dir``, ``status``, one column per override key (e.g.
-``controller.K2`` = "[4e6,4e6,4e9]", ``sim.seed`` = "3") and one column per metric (dpexp.metrics.UNITS).
+``controller.K2`` = "[4e6,4e6,4e9]", ``sim.seed`` = "3") and one column per metric (dpexp.core.metrics.UNITS).
 
 How the gain axes are chosen:
 
@@ -51,8 +51,8 @@ def number(value) -> float | None:
 
 
 def metric_units() -> dict[str, str]:
-    """Units of every metric name (dpexp.metrics.UNITS)."""
-    from dpexp.metrics import UNITS
+    """Units of every metric name (dpexp.core.metrics.UNITS)."""
+    from dpexp.core.metrics import UNITS
 
     return dict(UNITS)
 
@@ -226,7 +226,7 @@ def plot_sweep(directory: Path, metric: str | None = None, out: Path | None = No
     directory : Path
         A sweep directory holding ``metrics.csv``.
     metric : str, optional
-        A metric column (dpexp.metrics.UNITS); default: settling time, mean deviations, ||Theta||.
+        A metric column (dpexp.core.metrics.UNITS); default: settling time, mean deviations, ||Theta||.
     out : Path, optional
         Where the plots go; default ``DIR/plots``.
     """

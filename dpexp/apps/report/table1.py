@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dpexp.report.cases import CASES
+from dpexp.apps.report.cases import CASES
 
 # The paper's Table 1 (Hu, Du & Krstic 2019, Table 1; README, known facts). inf = "never" settled.
 # Columns: tau Ex. 1, tau Ex. 2, tau_com Ex. 1, tau_com Ex. 2. Units: s, m, m, deg.
