@@ -80,7 +80,7 @@ def test_multirun_with_one_bad_point_starts_no_job(tmp_path, capsys):
 
 def test_unknown_controller_key_lists_the_chosen_laws_keys(tmp_path, capsys):
     assert main(["run", f"paths.runs={tmp_path}", "controller=open_loop", "controller.K1=[1,1,1]"]) == 2
-    assert capsys.readouterr().err.strip().endswith("allowed: name, tau")
+    assert capsys.readouterr().err.strip().endswith("allowed: name, component, tau")
 
 
 def test_a_file_that_is_not_an_mss_vessel_file_is_bad_input(tmp_path, capsys):
@@ -121,10 +121,12 @@ def _numeric_fields(schema: type, prefix: str):
 
 
 def test_every_numeric_field_has_a_documented_range():
-    from dpexp.config.schema import CONTROLLERS, GROUPS, RANGES
+    from dpexp.config.laws import CONTROLLERS
+    from dpexp.config.schema import GROUPS, RANGES
+    from dpexp.numerics.component import load_component
 
     keys = {k for g, s in GROUPS.items() for k in _numeric_fields(s, g)}
-    keys |= {k for s in CONTROLLERS.values() for k in _numeric_fields(s, "controller")}
+    keys |= {k for c in CONTROLLERS.values() for k in _numeric_fields(load_component(c).schema, "controller")}
     assert len(keys) > 50
     assert sorted(k for k in keys if k not in RANGES) == []
     for key, rng in RANGES.items():

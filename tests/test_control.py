@@ -5,12 +5,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dpexp.apps.api import compose
+from dpexp.config.laws import packed
 from dpexp.config.validation import validate
-from dpexp.control.kernels import law
+from dpexp.control import nn
 from dpexp.control.proposed import NNLaw, backstep, update
 from dpexp.control.rbf import rbf_centers
-from dpexp.core.problem import controller_vector
-from dpexp.numerics.layout import CONTROL, SCRATCH, STATE, state_tail
 
 K1 = np.array([1.2e-2, 1.5e-2, 2.0e-2])
 K2 = np.array([2e6, 2e6, 2e9])
@@ -25,15 +24,21 @@ def paper_law(robust=True):
     return NNLaw(K1, K2, CENTERS, WIDTHS, GAMMA, SIGMA, 0.0, robust, DZ, 1e3, 3e4, 5e-8, 10.0)
 
 
-def compiled(name, eta, nu, theta, delta):
+def packed_law(name):
     cfg = validate(compose([f"controller={name}"]))
-    ctl, centers, widths = controller_vector(cfg.controller)
-    tail = state_tail(len(widths), 0)
-    x = STATE.pack({"eta": eta, "nu": nu, "theta": theta, "delta_hat": delta}, **tail)
-    dx, w = np.zeros_like(x), SCRATCH.zeros(beta=len(widths))
-    law(ctl, centers, 1.0 / widths**2, eta, np.cos(eta[2]), np.sin(eta[2]), x, dx, np.zeros(3), w)
-    return (SCRATCH.get(w, "tau"), STATE.get(dx, "theta", **tail).reshape(theta.shape),
-            STATE.get(dx, "delta_hat")[0], SCRATCH.get(w, "alpha1_dot"))
+    comp, p, _, tails = packed(cfg.controller, cfg.ship.M, cfg.ship.D, cfg.sim.dt)
+    return comp, p, tails
+
+
+def compiled(name, eta, nu, theta, delta, kernel=None):
+    """The law component's kernel (or ``kernel`` of the same signature) at one state: tau, theta_dot,
+    delta_hat_dot, alpha1_dot."""
+    comp, p, tails = packed_law(name)
+    x = nn.STATE.pack({"theta": theta, "delta_hat": delta}, **tails["STATE"])
+    dx, w, tau = np.zeros_like(x), nn.WORK.zeros(**tails["WORK"]), np.zeros(3)
+    (kernel or comp.kernel)(p, x, dx, w, eta, nu, np.cos(eta[2]), np.sin(eta[2]), np.zeros(3), tau)
+    return (tau, nn.STATE.get(dx, "theta", **tails["STATE"]).reshape(theta.shape),
+            nn.STATE.get(dx, "delta_hat")[0], nn.WORK.get(w, "alpha1_dot"))
 
 
 def test_proposed_law_equals_a_hand_evaluation():
@@ -81,6 +86,12 @@ def test_compiled_laws_match_numpy(state):
         np.testing.assert_allclose(dth_c, dth_np, rtol=1e-11, atol=1e-12)
         np.testing.assert_allclose(a1d_c, a1d_np, rtol=1e-11, atol=1e-15)
         assert abs(dd_c - dd_np) <= 1e-11 * max(1.0, abs(dd_np))
+        # the component's numpy twin (the reference loop's law) on the same packed vectors
+        tau_t, dth_t, dd_t, a1d_t = compiled(name, eta, nu, theta, delta, kernel=nn.twin)
+        np.testing.assert_array_equal(tau_t, tau_np)
+        np.testing.assert_array_equal(dth_t, dth_np)
+        np.testing.assert_array_equal(a1d_t, a1d_np)
+        assert dd_t == dd_np
 
 
 @settings(max_examples=40, deadline=None)
@@ -113,27 +124,27 @@ def test_dead_zone_freezes_theta_only_inside_the_zone():
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.floats(-30, 30), min_size=6, max_size=6))
 def test_factorised_and_generic_rbf_match_numpy(s):
-    """kernels.rbf: the factorised path (linspace centres, one width) and the generic sum against
+    """nn.rbf: the factorised path (linspace centres, one width) and the generic sum against
     control.rbf.rbf (Hu et al. 2019, eq. 6), and the guard that falls back for huge arguments."""
-    from dpexp.control.kernels import rbf
     from dpexp.control.rbf import rbf as rbf_np
 
-    ctl, centers, widths = controller_vector(validate(compose([])).controller)
-    assert CONTROL.get(ctl, "rbf_fast")[0] == 1.0
+    _, p, tails = packed_law("proposed")
+    f = nn.PARAMS.unpack(p, **tails["PARAMS"])
+    n_l = f["widths"].size
+    assert f["rbf_fast"][0] == 1.0
     s = np.array(s)
-    expected = rbf_np(s, centers, widths)
+    expected = rbf_np(s, f["centers"].reshape(n_l, 6), f["widths"])
     for fast in (1.0, 0.0):
-        c = ctl.copy()
-        CONTROL.put(c, "rbf_fast", fast)
-        w = SCRATCH.zeros(beta=len(widths))
-        rbf(c, centers, 1.0 / widths**2, *s, w)
-        np.testing.assert_allclose(SCRATCH.get(w, "beta", beta=len(widths)), expected, rtol=1e-11,
-                                   atol=1e-300)
+        c = p.copy()
+        nn.PARAMS.put(c, "rbf_fast", fast, **tails["PARAMS"])
+        w = nn.WORK.zeros(**tails["WORK"])
+        nn.rbf(c, n_l, *s, w)
+        np.testing.assert_allclose(nn.WORK.get(w, "beta", **tails["WORK"]), expected, rtol=1e-11, atol=1e-300)
 
 
 def test_rbf_layout_detection():
     """Non-linspace centres or unequal widths use the generic path."""
-    from dpexp.core.problem import rbf_fields
+    from dpexp.control.nn import rbf_fields
 
     centers = rbf_centers([-1] * 6, [1] * 6, 5)
     assert rbf_fields(centers, np.full(5, 2.0))["rbf_fast"] == 1.0

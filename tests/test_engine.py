@@ -188,15 +188,16 @@ def test_compiled_loop_cache_is_keyed_on_every_kernel_source():
 
     assert loop.CACHE_KEYED
     names = sorted(Path(m.__file__).name for m in loop.KERNEL_MODULES)
-    assert names == ["borrow.py", "kernels.py", "kernels_waves.py", "layout.py", "loop.py"]
+    assert names == ["angles.py", "borrow.py", "kernels_waves.py", "layout.py", "loads.py", "loop.py",
+                     "nn.py"]
     digest = hashlib.sha256(b"".join(Path(m.__file__).read_bytes() for m in loop.KERNEL_MODULES)).hexdigest()
     assert loop.run_block._cache._cache_file._source_stamp == digest
     # the kernels read their offsets from dpexp.numerics.layout: their own caches cover it too
-    from dpexp.control import kernels
+    from dpexp.control import nn
     from dpexp.numerics import layout
-    from dpexp.physics import kernels_waves
+    from dpexp.physics import kernels_waves, loads
 
-    assert kernels.CACHE_KEYED and kernels_waves.CACHE_KEYED
+    assert nn.CACHE_KEYED and loads.CACHE_KEYED and kernels_waves.CACHE_KEYED
     sources = b"".join(Path(m.__file__).read_bytes() for m in (kernels_waves, layout))
     stamp = hashlib.sha256(sources).hexdigest()
     assert kernels_waves.wave_init._cache._cache_file._source_stamp == stamp

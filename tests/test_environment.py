@@ -10,9 +10,9 @@ from hypothesis import strategies as st
 
 from dpexp import compose, simulate
 from dpexp.config.validation import validate
-from dpexp.control.kernels import environment_loads
 from dpexp.core.problem import build_problem
 from dpexp.numerics.layout import PLANT, SCRATCH, STATE
+from dpexp.physics.loads import environment_loads
 from dpexp.physics.wind import BLENDERMANN, wind_force
 
 AT_REST = ["sim.eta0=[0,0,0]", "sim.duration=1", "sensors=ideal", "sea.waves.enabled=false",
@@ -57,7 +57,7 @@ def test_compiled_wind_equals_the_numpy_model(supply, psi, u, v, direction, spee
     x = np.zeros(prob.x0.shape)
     STATE.put(x, "eta", [0.0, 0.0, psi])
     STATE.put(x, "nu", [u, v, 0.0])
-    w = SCRATCH.zeros(beta=0)
+    w = SCRATCH.zeros()
     environment_loads(pp, x, np.cos(psi), np.sin(psi), np.zeros(3), w)
     ref = wind_force(STATE.get(x, "nu"), psi, speed, beta, BLENDERMANN[areas.vessel_type], areas.AF,
                      areas.AL, areas.sL, areas.Loa)
@@ -118,7 +118,7 @@ def test_compiled_crossflow_equals_the_numpy_model(u, v, r, psi):
     x = np.zeros(prob.x0.shape)
     STATE.put(x, "eta", [0.0, 0.0, psi])
     STATE.put(x, "nu", [u, v, r])
-    w = SCRATCH.zeros(beta=0)
+    w = SCRATCH.zeros()
     environment_loads(prob.plant.pp, x, np.cos(psi), np.sin(psi), np.zeros(3), w)
     nu_r = relative_velocity(STATE.get(x, "nu"), psi, PLANT.get(prob.plant.pp, "v_c"))
     ref = crossflow_drag(nu_r, cfg.ship.Lpp, cfg.ship.B, cfg.ship.T, cfg.ship.crossflow_cd)

@@ -8,36 +8,41 @@ import numpy as np
 import pytest
 
 from dpexp import compose
-from dpexp.apps.runner import UNITS, _signals, prepare, wave_field
+from dpexp.apps.runner import prepare, signals, wave_field
 from dpexp.config.validation import validate
-from dpexp.control import kernels
+from dpexp.control import nn, open_loop
 from dpexp.core import engine as eng
 from dpexp.core import loop
-from dpexp.core.problem import build_problem, controller_vector, memory_arrays, plant_vector
+from dpexp.core.problem import build_problem, memory_arrays, plant_vector
+from dpexp.core.signals import units
 from dpexp.numerics.layout import (
-    CONTROL,
     LAYOUTS,
     LOG,
     MEMORY_PAIR,
     PLANT,
     STATE,
-    THETA_ROWS,
     WAVE_ROWS,
     WAVE_TABLE,
     WORK,
     Layout,
-    state_tail,
 )
-from dpexp.physics import kernels_waves
+from dpexp.physics import kernels_waves, loads
 from tests.conftest import MSS_DIR
 
 ALL_ON = ["sea=state3", "sensors=paper", "ship.crossflow=true", "sim.duration=2", "sim.log_dt=0.5"]
 
 
-@pytest.mark.parametrize("name", list(LAYOUTS))
+COMPONENT_LAYOUTS = {f"{m.__name__}.{k}": getattr(m, k) for m in (nn, open_loop)
+                     for k in ("PARAMS", "STATE", "WORK")}
+
+
+@pytest.mark.parametrize("name", [*LAYOUTS, *COMPONENT_LAYOUTS])
 @pytest.mark.parametrize("n", [0, 1, 7])
 def test_each_layout_tiles_its_vector_without_gap_or_overlap(name, n):
-    lay = LAYOUTS[name]
+    lay = {**LAYOUTS, **COMPONENT_LAYOUTS}[name]
+    if lay.size(**{t: 0 for t in lay.tail}) == 0 and not lay.tail:
+        assert lay.names == ()  # a component without state or work
+        return
     tail = {t: n + i for i, t in enumerate(lay.tail)}
     covered = np.zeros(lay.size(**tail), int)
     for field, off, size in lay.fields(**tail):
@@ -51,27 +56,29 @@ def test_each_layout_tiles_its_vector_without_gap_or_overlap(name, n):
 
 def test_kernel_constants_are_plain_ints_taken_from_the_layouts():
     """numba freezes module-level ints as compile-time constants; a few spot checks of the derivation."""
-    for module in (kernels, kernels_waves, loop):
+    for module in (nn, open_loop, loads, kernels_waves, loop):
         for key, value in vars(module).items():
-            if key[:2] in ("P_", "W_", "C_", "R_", "X_", "L_", "A_", "H_", "M_", "O_", "T_", "Z_") \
+            if key[:2] in ("P_", "W_", "C_", "R_", "X_", "L_", "A_", "H_", "M_", "O_", "T_", "Z_", "S_",
+                           "K_") \
                     or key.startswith(("WS_", "SC_")):
                 assert type(value) is int, (module.__name__, key)
-    assert PLANT.offset("D") == kernels.P_D and CONTROL.offset("rbf_K") == kernels.R_K
-    assert LOG.offset("controller/delta_hat") == loop.L_DELTA and STATE.offset("theta") == loop.X_THETA
+    assert PLANT.offset("D") == loads.P_D and nn.PARAMS.offset("rbf_K") == nn.R_K
+    assert LOG.offset("law") == loop.L_LAW and STATE.offset("law") == loop.X_LAW
+    assert nn.STATE.offset("theta") == nn.S_THETA and nn.WORK.offset("beta") == nn.K_BETA
     assert WAVE_ROWS.offset("drift_slope") == kernels_waves.WS_MDS
     # every log column has its constant in the logger
     logged = {v for k, v in vars(loop).items() if k.startswith("L_")}
-    assert logged == {off for _, off, _ in LOG.fields()}
+    assert logged == {off for _, off, _ in LOG.fields(law=1)}
 
 
 def test_tail_fields_need_their_sizes_and_packing_checks_sizes():
-    assert STATE.offset("theta") == STATE.fixed  # the first tail field: a compile-time offset
-    with pytest.raises(TypeError, match="theta"):
+    assert STATE.offset("law") == STATE.fixed  # the first tail field: a compile-time offset
+    with pytest.raises(TypeError, match="law"):
         STATE.offset("memory")
-    assert STATE.offset("memory", theta=6) == STATE.fixed + 6
-    assert STATE.size(**state_tail(4, 5)) == STATE.fixed + THETA_ROWS * 4 + 5
+    assert STATE.offset("memory", law=6) == STATE.fixed + 6
+    assert STATE.size(law=4, memory=5) == STATE.fixed + 4 + 5
     with pytest.raises(ValueError, match="'nu' holds 3 values, got 2"):
-        STATE.pack({"nu": [1.0, 2.0]}, theta=0, memory=0)
+        STATE.pack({"nu": [1.0, 2.0]}, law=0, memory=0)
     with pytest.raises(ValueError, match="fields not given"):
         PLANT.pack({"D": np.zeros(9)}, complete=True)
     with pytest.raises(KeyError):
@@ -80,9 +87,9 @@ def test_tail_fields_need_their_sizes_and_packing_checks_sizes():
         Layout(("a", 1), ("a", 2))
     with pytest.raises(ValueError, match="positive"):
         Layout(("a", 0))
-    x = STATE.pack({"eta": [1, 2, 3], "memory": [7, 8]}, theta=3, memory=2)
-    parts = STATE.unpack(x, theta=3)  # the last unknown tail size is inferred
-    assert list(parts["memory"]) == [7, 8] and list(parts["eta"]) == [1, 2, 3] and parts["theta"].size == 3
+    x = STATE.pack({"eta": [1, 2, 3], "memory": [7, 8]}, law=3, memory=2)
+    parts = STATE.unpack(x, law=3)  # the last unknown tail size is inferred
+    assert list(parts["memory"]) == [7, 8] and list(parts["eta"]) == [1, 2, 3] and parts["law"].size == 3
 
 
 @pytest.mark.parametrize("law", ["proposed", "baseline", "open_loop"])
@@ -90,24 +97,32 @@ def test_packers_produce_the_declared_sizes_and_named_contents(law):
     cfg = validate(compose([*ALL_ON, f"controller={law}"]))
     field, model = wave_field(cfg)
     prob = build_problem(cfg, field, model)
-    n_l = prob.widths.shape[0]
     pp = plant_vector(cfg)
     assert pp.shape == (PLANT.size(),)
     np.testing.assert_allclose(PLANT.get(pp, "Minv").reshape(3, 3) @ np.array(cfg.ship.M), np.eye(3),
                                atol=1e-12)
     assert PLANT.get(pp, "Lpp")[0] == cfg.ship.Lpp and PLANT.get(pp, "crossflow")[0] == 1.0
-    ctl, _, _ = controller_vector(cfg.controller)
-    assert ctl.shape == (CONTROL.size(rbf_K=n_l),) and CONTROL.get(ctl, "law")[0] == kernels.__dict__[
-        {"proposed": "LAW_PROPOSED", "baseline": "LAW_BASELINE", "open_loop": "LAW_OPEN"}[law]]
+    law_ = prob.law
+    comp = law_.component
+    assert law_.params.shape == (comp.PARAMS.size(**law_.tails.get("PARAMS", {})),)
+    assert law_.work_size == comp.WORK.size(**law_.tails.get("WORK", {}))
     if law == "open_loop":
-        np.testing.assert_array_equal(CONTROL.get(ctl, "tau"), cfg.controller.tau)
+        np.testing.assert_array_equal(comp.PARAMS.get(law_.params, "tau"), cfg.controller.tau)
+        assert law_.x0.size == 0 and law_.wlog.size == 0
     else:
-        np.testing.assert_array_equal(CONTROL.get(ctl, "K2"), cfg.controller.K2)
-        assert CONTROL.get(ctl, "rbf_K", rbf_K=n_l).shape == (n_l,)
-    x0 = STATE.unpack(prob.x0, **state_tail(n_l, 0))
+        n_l = cfg.controller.nodes
+        f = nn.PARAMS.unpack(law_.params, **nn.tails(n_l)["PARAMS"])
+        np.testing.assert_array_equal(f["K2"], cfg.controller.K2)
+        assert f["rbf_K"].shape == (n_l,) and f["robust"][0] == (law == "proposed")
+        np.testing.assert_array_equal(f["centers"].reshape(n_l, 6)[[0, -1]],
+                                      [cfg.controller.center_low, cfg.controller.center_high])
+        xl = nn.STATE.unpack(law_.x0, **nn.tails(n_l)["STATE"])
+        assert xl["delta_hat"][0] == (cfg.controller.delta_hat0 if law == "proposed" else 0.0)
+        assert list(law_.wlog) == [0, 1, 2]  # alpha1_dot, the first three entries of WORK
+    x0 = STATE.unpack(prob.x0, law=law_.x0.size, memory=0)
     np.testing.assert_allclose(x0["eta"], np.array(cfg.sim.eta0) * [1, 1, np.pi / 180])
     np.testing.assert_allclose(x0["b"], np.array(cfg.sea.bias.b0) * 1e3)
-    assert x0["delta_hat"][0] == (cfg.controller.delta_hat0 if law == "proposed" else 0.0)
+    np.testing.assert_array_equal(x0["law"], law_.x0)
     assert prob.plant.w_tab.shape[2] == WAVE_TABLE.size()
     work, wstate, wphase = eng.workspace(prob)
     assert work.shape[0] == WORK.size() and wstate.shape[0] == WAVE_ROWS.size()
@@ -127,7 +142,7 @@ def test_memory_index_and_state_sizes_with_fluid_memory():
     assert list(offsets) == list(np.cumsum(orders) - orders) and orders.sum() == B.size
     assert A.size == (orders**2).sum()
     _, prob = prepare(cfg)
-    assert prob.x0.size == STATE.size(**state_tail(prob.widths.size, B.size))
+    assert prob.x0.size == STATE.size(law=prob.law.x0.size, memory=B.size)
 
 
 def test_every_log_column_is_written_and_every_logged_signal_has_a_name_and_units():
@@ -138,22 +153,23 @@ def test_every_log_column_is_written_and_every_logged_signal_has_a_name_and_unit
     cfg, prob = prepare(validate(compose(ALL_ON)))
     traj = eng.integrate(prob)
     ref = integrate_reference(cfg, prob.waves)
-    for t in (traj, ref):
-        assert t.log.shape == (5, LOG.size()) and not np.isnan(t.log).any()
-        assert not np.isnan(t.theta).any()
-    np.testing.assert_allclose(traj.log, ref.log, rtol=1e-9, atol=1e-9 * np.abs(ref.log).max())
-    for name in LOG.names:
-        assert isinstance(UNITS.get(name), str) and UNITS[name], name
-    signals = _signals(cfg, prob, traj)
-    assert set(LOG.names) <= set(signals)  # all parts modelled: every column is a signal
-    for name, data in signals.items():
-        assert isinstance(UNITS.get(name), str) and UNITS[name], name
-        if name in LOG.names:
-            np.testing.assert_array_equal(data.reshape(len(traj.log), -1), traj.log[:, LOG.slice(name)])
+    assert set(traj.signals) == set(ref.signals)
+    named = {n for n in LOG.names if n not in LOG.tail} | {"time"}
+    named |= {f"controller/{n}" for n in ("alpha1_dot", "theta", "delta_hat")}
+    assert set(traj.signals) == named
+    for name, data in traj.signals.items():
+        assert data.shape[0] == 5 and not np.isnan(data).any(), name
+        scale = max(np.abs(ref.signals[name]).max(), 1e-300)
+        np.testing.assert_allclose(data, ref.signals[name], rtol=1e-9, atol=1e-9 * scale, err_msg=name)
+    unit = units(prob)
+    written = signals(cfg, prob, traj.signals)
+    assert set(traj.signals) <= set(written)  # all parts modelled: every logged signal is written
+    for name in written:
+        assert isinstance(unit.get(name), str) and unit[name], name
 
 
 def test_delta_hat_is_in_newtons():
     """h_r = -z2 delta_hat^2 / (delta_hat ||z2|| + rho) is a force (eq. 24): delta_hat is in N."""
     from dpexp.core.metrics import UNITS as METRIC_UNITS
 
-    assert UNITS["controller/delta_hat"] == "N" and METRIC_UNITS["delta_hat_final"] == "N"
+    assert nn.SIGNALS["delta_hat"].units == "N" and METRIC_UNITS["delta_hat_final"] == "N"

@@ -30,8 +30,8 @@ def both(overrides: list[str]):
 def assert_agree(a: eng.Trajectory, b: eng.Trajectory, rtol: float = 1e-9) -> None:
     assert a.status == b.status and a.steps == b.steps
     np.testing.assert_array_equal(a.time, b.time)
-    sa = np.concatenate([a.log, a.theta.reshape(len(a.log), -1)], axis=1)
-    sb = np.concatenate([b.log, b.theta.reshape(len(b.log), -1)], axis=1)
+    assert list(a.signals) == list(b.signals)
+    sa, sb = _columns(a), _columns(b)
     assert sa.shape == sb.shape
     ref = np.linalg.norm(sb, axis=0)
     err = np.linalg.norm(sa - sb, axis=0)
@@ -40,6 +40,11 @@ def assert_agree(a: eng.Trajectory, b: eng.Trajectory, rtol: float = 1e-9) -> No
     assert not bad.any(), f"columns {np.flatnonzero(bad)}: rel. errors {(err / np.maximum(ref, 1e-300))[bad]}"
     np.testing.assert_allclose(a.acc, b.acc, rtol=rtol, atol=rtol * np.abs(b.acc).max())
     np.testing.assert_allclose(a.x, b.x, rtol=rtol, atol=rtol * np.abs(b.x).max())
+
+
+def _columns(t: eng.Trajectory) -> np.ndarray:
+    """Every named signal of a trajectory as columns (time first)."""
+    return np.concatenate([d.reshape(len(t.time), -1) for d in t.signals.values()], axis=1)
 
 
 CASES = {"proposed": [], "baseline": ["controller=baseline"], "newman": ["sea.waves.newman=true"],
@@ -73,8 +78,7 @@ def test_integrate_many_is_bit_identical_to_integrate():
     many = eng.integrate_many(probs, workers=2)
     for p, m in zip(probs, many, strict=True):
         one = eng.integrate(p)
-        np.testing.assert_array_equal(one.log, m.log)
-        np.testing.assert_array_equal(one.theta, m.theta)
+        np.testing.assert_array_equal(_columns(one), _columns(m))
         np.testing.assert_array_equal(one.acc, m.acc)
 
 

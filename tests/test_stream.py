@@ -27,15 +27,15 @@ def test_the_sink_sees_every_sample_once_in_bounded_blocks(log_dt):
     whole = eng.integrate(prob)
     parts = []
 
-    def sink(time, log, theta):
-        assert log.shape[0] <= eng.BLOCK // prob.log_every + 2
-        parts.append((time.copy(), log.copy(), theta.copy()))
+    def sink(named):
+        assert named["time"].shape[0] <= eng.BLOCK // prob.log_every + 2
+        parts.append({name: data.copy() for name, data in named.items()})
 
     streamed = eng.integrate(prob, sink=sink)
     assert streamed.time.size == 0 and streamed.status == whole.status
-    np.testing.assert_array_equal(np.concatenate([p[0] for p in parts]), whole.time)
-    np.testing.assert_array_equal(np.concatenate([p[1] for p in parts]), whole.log)
-    np.testing.assert_array_equal(np.concatenate([p[2] for p in parts]), whole.theta)
+    assert list(parts[0]) == list(whole.signals)
+    for name, data in whole.signals.items():
+        np.testing.assert_array_equal(np.concatenate([p[name] for p in parts]), data, err_msg=name)
     np.testing.assert_array_equal(streamed.acc, whole.acc)
 
 

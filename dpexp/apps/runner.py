@@ -11,27 +11,16 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig
 
-from dpexp.config.schema import Config, OpenLoopConfig, ProposedConfig
+from dpexp.config.laws import law_of
+from dpexp.config.schema import Config
 from dpexp.config.validation import validate
 from dpexp.core import engine as eng
 from dpexp.core.metrics import UNITS as METRIC_UNITS
 from dpexp.core.metrics import compute_metrics
 from dpexp.core.problem import Problem, build_problem
+from dpexp.core.signals import constants, units
 from dpexp.io.store import RunResult, config_text, write_metrics, write_run
-from dpexp.numerics.layout import LOG, STATE, THETA_ROWS
-
-V3 = ("m", "m", "rad")
-UNITS = {
-    "time": "s", "eta": "m, m, rad", "nu": "m/s, m/s, rad/s", "eta_measured": "m, m, rad",
-    "controller/eta": "m, m, rad", "controller/nu": "m/s, m/s, rad/s",
-    "controller/alpha1_dot": "m/s^2, m/s^2, rad/s^2", "controller/theta": "N, N, N m",
-    "controller/delta_hat": "N", "controller/rbf_centers": "m/s, m/s, rad/s, m/s^2, m/s^2, rad/s^2",
-    "controller/rbf_widths": "1", "tau": "N, N, N m", "disturbance": "N, N, N m",
-    **{f"disturbance_parts/{p}": "N, N, N m" for p in ("bias", "drift", "wind", "current", "crossflow")},
-    "eta_wf": "m, m, rad", "waves/omega": "rad/s", "waves/direction": "rad", "waves/amplitude": "m",
-    "waves/phase": "rad",
-}
-_COLUMNS = {name: LOG.slice(name) for name in LOG.names}  # the engine's log columns, by signal name
+from dpexp.numerics.layout import STATE
 
 
 def wave_field(cfg: Config):
@@ -124,21 +113,14 @@ def _load_hydro(path: str, key: tuple, abc_key: tuple | None):
     return load_mss(path)
 
 
-def _signals(cfg: Config, prob: Problem, traj: eng.Trajectory) -> dict[str, np.ndarray]:
-    """The logged signals by HDF5 name; parts the run does not model are left out."""
+def signals(cfg: Config, prob: Problem, named: dict) -> dict[str, np.ndarray]:
+    """The signals a run writes: the engine's named signals (dpexp.core.signals) less the parts the run
+    does not model, the law's constants and the wave components."""
     absent = {"disturbance_parts/bias": not cfg.sea.bias.enabled,
               "disturbance_parts/drift": prob.waves is None, "eta_wf": prob.waves is None,
-              "disturbance_parts/crossflow": not cfg.ship.crossflow,
-              "controller/delta_hat": not isinstance(cfg.controller, ProposedConfig)}
-    sig = {"time": traj.time}
-    for name, cols in _COLUMNS.items():
-        if not absent.get(name, False):
-            data = traj.log[:, cols]
-            sig[name] = np.ascontiguousarray(data[:, 0] if data.shape[1] == 1 else data)
-    if not isinstance(cfg.controller, OpenLoopConfig):
-        sig["controller/theta"] = traj.theta
-        sig["controller/rbf_centers"] = prob.centers
-        sig["controller/rbf_widths"] = prob.widths
+              "disturbance_parts/crossflow": not cfg.ship.crossflow}
+    sig = {name: data for name, data in named.items() if not absent.get(name, False)}
+    sig.update(constants(prob))
     if prob.waves is not None:
         c = prob.waves.components
         for name in ("omega", "direction", "amplitude", "phase"):
@@ -167,16 +149,7 @@ def effective(cfg: Config) -> Config:
     """The config as simulated: M, D per ``ship.matrices``; the gain scale factors applied (K1 *
     K1_scale, ...) and set to 1."""
     cfg = _ship_matrices(cfg)
-    ctl = cfg.controller
-    if isinstance(ctl, OpenLoopConfig):
-        return cfg
-    scaled = {name: [v * getattr(ctl, f"{name}_scale") for v in getattr(ctl, name)]
-              for name in ("K1", "K2", "Gamma")}
-    scaled.update({f"{name}_scale": 1.0 for name in ("K1", "K2", "Gamma")})
-    if isinstance(ctl, ProposedConfig):
-        scaled["dead_zone"] = [v * ctl.dead_zone_scale for v in ctl.dead_zone]
-        scaled["dead_zone_scale"] = 1.0
-    return replace(cfg, controller=replace(ctl, **scaled))
+    return replace(cfg, controller=law_of(cfg.controller).resolve(cfg.controller))
 
 
 def prepare(cfg: Config) -> tuple[Config, Problem]:
@@ -190,16 +163,14 @@ def prepare(cfg: Config) -> tuple[Config, Problem]:
 def finish(cfg: Config, prob: Problem, traj: eng.Trajectory, resolved: str = "",
            overrides: list[str] | None = None) -> RunResult:
     """Signals, metrics and provenance of an integrated problem."""
-    n_l = prob.widths.shape[0]
-    final = STATE.unpack(traj.x, theta=THETA_ROWS * n_l)  # the memory states fill the rest
-    theta = final["theta"].reshape(THETA_ROWS, n_l) if n_l else None
-    delta = float(final["delta_hat"][0]) if isinstance(cfg.controller, ProposedConfig) else None
-    metrics = compute_metrics(traj.acc, traj.steps, prob.dt, theta, delta, traj.status)
+    law = prob.law
+    metrics = compute_metrics(traj.acc, traj.steps, prob.dt, traj.status)
+    metrics.update(law.component.metrics(STATE.get(traj.x, "law", law=law.x0.shape[0]), law.tails))
     attrs = {"wave_model": prob.wave_model, "controller": cfg.controller.name, "ship": cfg.ship.name,
              "sea": cfg.sea.name, "sensors": cfg.sensors.name, "steps": str(traj.steps),
              "M": json.dumps(cfg.ship.M), "D": json.dumps(cfg.ship.D),
              "inputs": json.dumps(_inputs(cfg.ship), sort_keys=True)}
-    return RunResult(_signals(cfg, prob, traj), dict(UNITS), traj.status, metrics, resolved,
+    return RunResult(signals(cfg, prob, traj.signals), units(prob), traj.status, metrics, resolved,
                      list(overrides or []), cfg.sim.seed, attrs)
 
 

@@ -21,31 +21,28 @@ import numpy as np
 from dpexp.config.budget import log_bytes
 from dpexp.config.schema import Config
 from dpexp.core import engine as eng
+from dpexp.core.signals import units
 from dpexp.io.atomic import atomic_write
 from dpexp.io.h5writer import abandon, reserve
 from dpexp.io.store import RunResult, root_attributes
 
-STATIC = ("controller/rbf_centers", "controller/rbf_widths", "waves/")  # not time series
 CHUNK_ROWS = 1024  # samples per HDF5 chunk of a streamed dataset
 
 
-def _is_series(name: str) -> bool:
-    return not name.startswith(STATIC)
-
-
 class _Appender:
-    """Appends each block's named signals (dpexp.apps.runner's names and units) to the open file."""
+    """Appends each block's named time series (dpexp.core.signals, as dpexp.apps.runner.signals keeps
+    them) to the open file."""
 
-    def __init__(self, f: h5py.File, cfg: Config, prob, units: dict[str, str], gzip: bool):
-        self.f, self.cfg, self.prob, self.units, self.gzip = f, cfg, prob, units, gzip
+    def __init__(self, f: h5py.File, cfg: Config, prob, gzip: bool):
+        self.f, self.cfg, self.prob, self.gzip = f, cfg, prob, gzip
+        self.units = units(prob)
         self.names: set[str] = set()
 
-    def __call__(self, time: np.ndarray, log: np.ndarray, theta: np.ndarray) -> None:
-        from dpexp.apps.runner import _signals
+    def __call__(self, named: dict[str, np.ndarray]) -> None:
+        from dpexp.apps.runner import signals
 
-        traj = eng.Trajectory(time, log, theta, "ok", 0, np.zeros(0), np.zeros(0))
-        for name, data in _signals(self.cfg, self.prob, traj).items():
-            if _is_series(name):
+        for name, data in signals(self.cfg, self.prob, named).items():
+            if name in named:
                 self._append(name, data)
 
     def _append(self, name: str, data: np.ndarray) -> None:
@@ -81,20 +78,21 @@ def _write(tmp: Path, cfg: Config, prob, resolved: str, overrides: list[str], pr
 
 
 def _fill(f: h5py.File, cfg: Config, prob, resolved: str, overrides: list[str], progress, out: dict) -> None:
-    from dpexp.apps.runner import UNITS, finish
+    from dpexp.apps.runner import finish
 
-    sink = _Appender(f, cfg, prob, UNITS, cfg.store.compression == "gzip")
+    sink = _Appender(f, cfg, prob, cfg.store.compression == "gzip")
     traj = eng.integrate(prob, progress, sink=sink)
     result = finish(cfg, prob, traj, resolved, overrides)
     for key, value in root_attributes(result).items():
         f.attrs[key] = value
+    series = set(traj.signals)  # (without samples: they are in the file)
     for name, data in result.signals.items():
-        if name not in sink.names and not (_is_series(name) and data.shape[:1] == (0,)):
+        if name not in sink.names and name not in series:
             f.create_dataset(name, data=data).attrs["units"] = result.units.get(name, "")
     group = f.create_group("metrics")
     for key, value in result.metrics.items():
         group.attrs[key] = value
-    static = {n: d for n, d in result.signals.items() if not _is_series(n)}
+    static = {n: d for n, d in result.signals.items() if n not in series}
     out["result"] = replace(result, signals=static)
 
 

@@ -1,7 +1,8 @@
 """Resource bounds: the peak memory and disk use of a run, grid or multirun, estimated from its config
 before anything starts, and refused when they cannot fit on this machine.
 
-The estimate counts what grows with the config: the log (samples x columns, theta included), the run's
+The estimate counts what grows with the config: the log (samples x columns, the law's state included), the
+run's
 cached noise, the wave field's heading tables (components x headings), the points of a grid in flight at
 once, and every run file of a sweep. A single ``dpexp run`` streams a long log to its file in blocks
 (:mod:`dpexp.apps.stream`), so its memory stays bounded whatever the duration; the in-memory API and the
@@ -15,12 +16,13 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
-from dpexp.config.schema import Config, OpenLoopConfig
+from dpexp.config.laws import law_sizes
+from dpexp.config.schema import Config
 from dpexp.config.validation import ConfigError
-from dpexp.numerics.layout import LOG, THETA_ROWS
+from dpexp.numerics.layout import LOG
 
 BASE_MEMORY = 400 * 2**20  # bytes: Python, numpy, numba, Hydra and the compiled loop (bench: ~240 MiB peak)
-LOG_COLUMNS = LOG.size()  # columns of the engine's log besides theta (dpexp.numerics.layout.LOG)
+LOG_COLUMNS = LOG.fixed  # the engine's log columns besides the law's own (dpexp.numerics.layout.LOG)
 TABLE_BYTES = 32 * 8  # bytes per (component, heading): the wave tables and their interpolation rows
 NOISE_CACHE_STEPS = 100_000  # dpexp.core.engine.NOISE_CACHE_STEPS: shorter runs keep all their noise
 BLOCK = 4096  # dpexp.core.engine.BLOCK: steps per compiled call, whose samples a streamed run holds
@@ -40,12 +42,13 @@ class Estimate:
 
 
 def log_bytes(cfg: Config) -> tuple[int, float]:
-    """(samples, bytes) of one run's log: every logged signal and the network weights, float64."""
+    """(samples, bytes) of one run's log: every logged signal, the law's own (its logged work entries and
+    its state, e.g. the network weights) included, float64."""
     sim = cfg.sim
     steps = sim.duration / sim.dt
     rows = int(min(steps / round(sim.log_dt / sim.dt), 2.0**62)) + 1
-    nodes = 0 if isinstance(cfg.controller, OpenLoopConfig) else cfg.controller.nodes
-    return rows, float(rows) * (LOG_COLUMNS + THETA_ROWS * nodes + 1) * 8  # + 1: the time
+    work, state = law_sizes(cfg)
+    return rows, float(rows) * (LOG_COLUMNS + work + state + 1) * 8  # + 1: the time
 
 
 def streams(cfg: Config) -> bool:

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from dpexp.config.laws import CONTROLLERS, law_of, packed
 from dpexp.config.schema import (
     CHOICES,
     LENGTHS,
@@ -25,6 +26,7 @@ from dpexp.config.schema import (
     SimConfig,
 )
 from dpexp.config.validation import ConfigError, in_range, number, show
+from dpexp.numerics.component import ComponentError
 
 MATRICES = ("ship.M", "ship.D")
 GRID_MODES = ("product", "zip")
@@ -40,10 +42,11 @@ def check_values(cfg: Config) -> None:
         if value not in allowed:
             raise ConfigError(f"{key}: {show(value)} is not allowed; allowed: {', '.join(allowed)}")
     for f in dataclasses.fields(cfg):
-        if f.name != "grid":
+        if f.name not in ("grid", "controller"):
             check_ranges(getattr(cfg, f.name), f.name)
     _check_ship(cfg.ship)
     _check_sim(cfg.sim)
+    _check_law(cfg)
     w = cfg.sea.waves
     if w.enabled and w.hs <= 0:
         raise ConfigError(f"sea.waves.hs: {show(w.hs)} is not allowed with sea.waves.enabled: true; allowed: "
@@ -71,6 +74,36 @@ def check_ranges(node: Any, path: str) -> None:
                 in_range(v, f"{key}[{i}]")
         elif isinstance(value, (int, float)) and not isinstance(value, bool):
             in_range(value, key)
+
+
+def _check_law(cfg: Config) -> None:
+    """The law's numbers (a built-in law's against RANGES; a law of a user's own finite and inside its
+    module's RANGES), then its packed vectors against its layouts (dpexp.config.laws.packed)."""
+    comp = law_of(cfg.controller)
+    if comp.spec in CONTROLLERS.values():
+        check_ranges(cfg.controller, "controller")
+    else:
+        ranges = getattr(comp.module, "RANGES", {})
+        for f in dataclasses.fields(cfg.controller):
+            value = getattr(cfg.controller, f.name)
+            for i, v in enumerate(value if isinstance(value, list) else [value]):
+                key = f"controller.{f.name}" + (f"[{i}]" if isinstance(value, list) else "")
+                if isinstance(v, (int, float)) and not isinstance(v, bool):
+                    _user_range(v, key, ranges.get(f.name))
+    try:
+        packed(cfg.controller, cfg.ship.M, cfg.ship.D, cfg.sim.dt)
+    except ComponentError as err:
+        raise ConfigError(str(err)) from None
+
+
+def _user_range(value: float, key: str, rng: tuple | None) -> None:
+    """A number of a user's law: finite, and inside ``rng`` = (low, high[, unit]) if its module gives one."""
+    if not math.isfinite(value):
+        raise ConfigError(f"{key}: {show(value)} is not allowed; allowed: a finite number")
+    if rng is not None and not rng[0] <= value <= rng[1]:
+        unit = f" {rng[2]}" if len(rng) > 2 else ""
+        raise ConfigError(f"{key}: {show(value)} is not allowed; allowed: {rng[0]:g} <= "
+                          f"{key.rsplit('.', 1)[-1].split('[')[0]} <= {rng[1]:g}{unit}")
 
 
 def matrix(value: Any, path: str) -> np.ndarray:

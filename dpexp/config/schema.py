@@ -106,46 +106,6 @@ class SensorsConfig:
 
 
 @dataclass
-class NNLawConfig:
-    """Fields shared by the two RBF-NN laws (Hu et al. 2019, eqs. 10-26 and 36-37)."""
-
-    name: str = MISSING
-    K1: list[float] = MISSING
-    K2: list[float] = MISSING
-    nodes: int = 20
-    center_low: list[float] = MISSING
-    center_high: list[float] = MISSING
-    width: float = MISSING
-    Gamma: list[float] = MISSING
-    sigma: list[float] = MISSING
-    theta0: float = 0.0
-    K1_scale: float = 1.0  # multiplies K1 (for gain sweeps)
-    K2_scale: float = 1.0  # multiplies K2
-    Gamma_scale: float = 1.0  # multiplies Gamma
-
-
-@dataclass
-class ProposedConfig(NNLawConfig):
-    dead_zone_scale: float = 1.0  # multiplies dead_zone
-    dead_zone: list[float] = MISSING
-    rho: float = MISSING
-    gamma1: float = MISSING
-    gamma2: float = MISSING
-    delta_hat0: float = MISSING
-
-
-@dataclass
-class BaselineConfig(NNLawConfig):
-    pass
-
-
-@dataclass
-class OpenLoopConfig:
-    name: str = "open_loop"
-    tau: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # N, N, N m
-
-
-@dataclass
 class SimConfig:
     duration: float = MISSING
     dt: float = MISSING
@@ -188,18 +148,13 @@ class Config:
     ship: ShipConfig
     sea: SeaConfig
     sensors: SensorsConfig
-    controller: ProposedConfig | BaselineConfig | OpenLoopConfig
+    controller: Any  # the schema of the law's component (dpexp.config.laws), e.g. ProposedConfig
     sim: SimConfig
     paths: PathsConfig
     store: StoreConfig
     grid: Optional[GridConfig] = None  # noqa: UP045
 
 
-CONTROLLERS: dict[str, type] = {
-    "proposed": ProposedConfig,
-    "baseline": BaselineConfig,
-    "open_loop": OpenLoopConfig,
-}
 GROUPS: dict[str, type] = {
     "ship": ShipConfig,
     "sea": SeaConfig,

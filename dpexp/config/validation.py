@@ -17,7 +17,9 @@ from typing import Any, Union, get_args, get_origin, get_type_hints
 from omegaconf import MISSING, DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from dpexp.config.schema import CONTROLLERS, GROUPS, OPTIONAL_GROUPS, RANGES, Config, ProposedConfig, Range
+from dpexp.config.laws import CONTROLLERS, law_spec
+from dpexp.config.schema import GROUPS, OPTIONAL_GROUPS, RANGES, Config, Range
+from dpexp.numerics.component import ComponentError, load_component
 
 
 class ConfigError(ValueError):
@@ -137,7 +139,8 @@ def _build(node: Any, schema: type, path: str) -> Any:
     values = {}
     for name, f in fields.items():
         if name not in node:
-            if f.default is MISSING:
+            if f.default is MISSING or (f.default is dataclasses.MISSING
+                                        and f.default_factory is dataclasses.MISSING):
                 raise ConfigError(f"{path}.{name}: missing mandatory value")
             continue
         if isinstance(node[name], str) and node[name] == "???":
@@ -194,11 +197,7 @@ def validate(cfg: DictConfig | dict) -> Config:
         if group not in cfg:
             raise ConfigError(f"{group}: missing config group")
         parts[group] = _build(cfg[group], schema, group)
-    ctl = cfg.get("controller")
-    name = ctl.get("name") if isinstance(ctl, dict) else None
-    if not isinstance(name, str) or name not in CONTROLLERS:
-        raise ConfigError(f"controller.name: {show(name)} is not allowed; allowed: {', '.join(CONTROLLERS)}")
-    parts["controller"] = _build(ctl, CONTROLLERS[name], "controller")
+    parts["controller"] = _build_law(cfg.get("controller"))
     for group, schema in OPTIONAL_GROUPS.items():
         if cfg.get(group) is not None:
             parts[group] = _build(cfg[group], schema, group)
@@ -207,13 +206,30 @@ def validate(cfg: DictConfig | dict) -> Config:
     return typed
 
 
+def _build_law(ctl: Any) -> Any:
+    """The controller entry as the schema of its law's component (dpexp.config.laws), or ConfigError."""
+    if not isinstance(ctl, dict):
+        raise ConfigError(f"controller: expected a mapping with keys name, component and the law's own, "
+                          f"got {show(ctl)}")
+    name, spec = (_text(ctl[k], f"controller.{k}") if ctl.get(k) is not None else None
+                  for k in ("name", "component"))
+    try:
+        comp = load_component(law_spec(name, spec))
+    except ComponentError as err:
+        raise ConfigError(str(err)) from None
+    return _build(ctl, comp.schema, "controller")
+
+
 def allowed_keys(path: str, controller: str = "proposed") -> list[str]:
     """The keys the schema allows beside ``path`` (a dotted key), for error messages; ``controller`` is
-    the chosen law (its schema decides the controller keys)."""
+    the chosen law (its schema decides the controller keys; a law not built in gives the proposed
+    law's)."""
     parts = path.split(".")[:-1]
     if not parts:
         return [*GROUPS, "controller", *OPTIONAL_GROUPS]
-    law = CONTROLLERS.get(controller, ProposedConfig) if isinstance(controller, str) else ProposedConfig
+    spec = CONTROLLERS.get(controller, CONTROLLERS["proposed"]) if isinstance(controller, str) \
+        else CONTROLLERS["proposed"]
+    law = load_component(spec).schema
     schema: Any = GROUPS.get(parts[0]) or OPTIONAL_GROUPS.get(parts[0]) or law
     for part in parts[1:]:
         hints = get_type_hints(schema)

@@ -17,34 +17,27 @@ from typing import NamedTuple
 
 import numpy as np
 
-from dpexp.core.loop import STATUS_OK, run_block
-from dpexp.numerics.layout import (
-    ACC,
-    HEADING,
-    LOG,
-    PHASORS,
-    SCRATCH,
-    THETA_ROWS,
-    WAVE_ROWS,
-    WAVE_SC,
-    WAVE_SUMS,
-    WORK,
-)
+from dpexp.core.loop import STATUS_OK
+from dpexp.core.signals import named
+from dpexp.numerics.layout import ACC, HEADING, PHASORS, SCRATCH, WAVE_ROWS, WAVE_SC, WAVE_SUMS, WORK
 
 AHEAD = 4  # runs per thread submitted ahead of the one a caller of integrate_iter waits for
 BLOCK = 4096  # steps per compiled call (a run over NOISE_CACHE_STEPS also draws its noise per block)
 
 
 class Trajectory(NamedTuple):
-    """What one integration returns: logs (rows up to the last healthy sample), status, accumulators."""
+    """What one integration returns: the named signals (dpexp.core.signals.named: run-file names ->
+    arrays, rows up to the last healthy sample), status, steps done, accumulators and the final state."""
 
-    time: np.ndarray
-    log: np.ndarray  # (N, LOG.size()): columns by name, dpexp.numerics.layout.LOG
-    theta: np.ndarray  # (N, THETA_ROWS, l)
+    signals: dict
     status: str
     steps: int
     acc: np.ndarray  # dpexp.numerics.layout.ACC
     x: np.ndarray  # final state, dpexp.numerics.layout.STATE
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.signals["time"]
 
 
 def noise_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator, np.random.Generator]:
@@ -92,13 +85,13 @@ def workspace(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The scratch arrays of one run (dpexp.numerics.layout): rows WORK of a common width, and the wave state
     (rows WAVE_ROWS, K) and phasors (rows PHASORS, K)."""
     p = problem
-    width = max(p.x0.shape[0], SCRATCH.size(beta=p.widths.shape[0]), WAVE_SUMS.size(), WAVE_SC.size(),
+    width = max(p.x0.shape[0], SCRATCH.size(), p.law.work_size, WAVE_SUMS.size(), WAVE_SC.size(),
                 HEADING.size(), p.xf0.shape[1])
     k = p.plant.w_omega.shape[0]
     return np.zeros((WORK.size(), width)), np.zeros((WAVE_ROWS.size(), k)), np.zeros((PHASORS.size(), k))
 
 
-Sink = Callable[[np.ndarray, np.ndarray, np.ndarray], None]  # (time, log rows, theta rows) of a block
+Sink = Callable[[dict], None]  # the named signals of a block's samples
 
 
 def integrate(problem, progress: Callable[[int], None] | None = None, sink: Sink | None = None) -> Trajectory:
@@ -111,19 +104,18 @@ def integrate(problem, progress: Callable[[int], None] | None = None, sink: Sink
     progress : callable, optional
         Called with the number of steps done after each block (for a progress bar).
     sink : callable, optional
-        Streams the log: called after each block with (time, log rows, theta rows) of the block's
-        samples (views of a buffer reused for the next block), so memory stays bounded whatever the
-        duration; the returned Trajectory then holds no samples.
+        Streams the log: called after each block with the named signals of the block's samples
+        (views of a buffer reused for the next block), so memory stays bounded whatever the duration;
+        the returned Trajectory then holds no samples.
     """
-    p = problem
-    n_l = p.widths.shape[0]
+    p, law = problem, problem.law
     n_log = p.n_steps // p.log_every + 1
     rows_held = n_log if sink is None else min(n_log, BLOCK // p.log_every + 2)
-    log = np.full((rows_held, LOG.size()), np.nan)
-    log_theta = np.full((rows_held, THETA_ROWS, n_l), np.nan)
+    log = np.full((rows_held, p.log_size), np.nan)
+    log_state = np.full((rows_held, law.x0.shape[0]), np.nan)
     x, xf, acc = p.x0.copy(), p.xf0.copy(), ACC.zeros()
     work, wstate, wphase = workspace(p)
-    iw2 = 1.0 / (p.widths * p.widths)
+    run_block = law.loop.run_block
     status, done, row0 = STATUS_OK, 0, 0
     for k0, (noise_s, noise_b) in zip(range(0, p.n_steps, BLOCK), noise_blocks(p.seed, p.n_steps),
                                       strict=True):
@@ -131,19 +123,19 @@ def integrate(problem, progress: Callable[[int], None] | None = None, sink: Sink
         if sink is not None:
             row0 = -(-k0 // p.log_every)  # the block's first sample
         status, done = run_block(k0, k1, p.n_steps, p.log_every, row0, p.dt, x, xf, acc, noise_s, noise_b,
-                                 log, log_theta, work, wstate, wphase, p.plant, p.sens, p.ctl, p.centers,
-                                 iw2, p.eta_d, p.band, p.max_pos, p.max_vel)
+                                 log, log_state, work, wstate, wphase, p.plant, p.sens, law.params, law.wlog,
+                                 p.eta_d, p.band, p.max_pos, p.max_vel)
         if sink is not None:
             r1 = min((done - 1) // p.log_every + 1, n_log)
-            sink(np.arange(row0, r1) * p.log_every * p.dt, log[:r1 - row0], log_theta[:r1 - row0])
+            sink(named(p, np.arange(row0, r1) * p.log_every * p.dt, log[:r1 - row0], log_state[:r1 - row0]))
         if progress is not None:
             progress(min(done, p.n_steps))
         if status != STATUS_OK:
             break
     rows = 0 if sink is not None else min((done - 1) // p.log_every + 1, n_log)
     time = np.arange(rows) * p.log_every * p.dt
-    return Trajectory(time, log[:rows], log_theta[:rows], "ok" if status == STATUS_OK else "diverged",
-                      min(done, p.n_steps), acc, x)
+    return Trajectory(named(p, time, log[:rows], log_state[:rows]),
+                      "ok" if status == STATUS_OK else "diverged", min(done, p.n_steps), acc, x)
 
 
 def integrate_many(problems: Sequence, workers: int | None = None) -> list[Trajectory]:

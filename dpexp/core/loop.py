@@ -18,10 +18,11 @@ import sys
 import numpy as np
 from numba import njit
 
-from dpexp.control import kernels
-from dpexp.control.kernels import environment_loads, law, wrap
+from dpexp.control.nn import law  # @component law
+from dpexp.numerics import angles
 from dpexp.numerics import borrow as borrow_module
 from dpexp.numerics import layout as layout_module
+from dpexp.numerics.angles import wrap
 from dpexp.numerics.borrow import borrow
 from dpexp.numerics.jitcache import key_caches
 from dpexp.numerics.layout import (
@@ -32,49 +33,51 @@ from dpexp.numerics.layout import (
     PLANT,
     SCRATCH,
     STATE,
-    THETA_ROWS,
     WAVE_SC,
     WAVE_SUMS,
     WORK,
 )
-from dpexp.physics import kernels_waves
+from dpexp.physics import kernels_waves, loads
 from dpexp.physics.kernels_waves import wave_init, wave_step
+from dpexp.physics.loads import environment_loads
 
+LAW_HOME = law.__module__  # where the law imported above lives (dpexp.core.wiring replaces that import)
 # Named offsets (compile-time constants) of the layouts the loop reads (dpexp.numerics.layout).
 P_MINV, P_D, P_VC, P_TINV, P_E = PLANT.offsets("Minv", "D", "v_c", "Tb_inv", "E_b")
-W_TAU, W_A1D, W_D, W_F = SCRATCH.offsets("tau", "alpha1_dot", "d", "force")
+W_TAU, W_D, W_F = SCRATCH.offsets("tau", "d", "force")
 W_BIAS, W_DRIFT, W_WIND, W_CUR, W_XFLOW = SCRATCH.offsets("bias", "drift", "wind", "current", "crossflow")
-W_BETA = SCRATCH.offset("beta")
-X_ETA, X_NU, X_B, X_DELTA, X_THETA = STATE.offsets("eta", "nu", "b", "delta_hat", "theta")
+X_ETA, X_NU, X_B, X_LAW = STATE.offsets("eta", "nu", "b", "law")
 A_ABS, A_ABS_OUT, A_ENERGY, A_T_OUT = ACC.offsets("abs_error", "abs_error_out", "energy", "t_out")
 L_ETA, L_NU, L_MEAS, L_TAU, L_DIST = LOG.offsets("eta", "nu", "eta_measured", "tau", "disturbance")
-L_ETAC, L_NUC, L_A1D, L_DELTA = LOG.offsets("controller/eta", "controller/nu", "controller/alpha1_dot",
-                                            "controller/delta_hat")
+L_ETAC, L_NUC, L_LAW = LOG.offsets("controller/eta", "controller/nu", "law")
 L_BIAS, L_DRIFT, L_WIND, L_CUR, L_XFLOW = LOG.offsets(
     *(f"disturbance_parts/{part}" for part in ("bias", "drift", "wind", "current", "crossflow")))
 L_WF = LOG.offset("eta_wf")
 # Rows of the per-run workspace (dpexp.core.engine.workspace; layout WORK): the RK4 slopes and stage, the
-# scratch w, the held short vectors, the wave sums, the filter's next state, the wave scalars
-# (dpexp.physics.kernels_waves), the held eta_c's and the step's HEADING.
-R_K1, R_K2, R_K3, R_K4, R_XS, R_W = WORK.offsets("k1", "k2", "k3", "k4", "stage", "scratch")
+# scratch w, the law's work vector, the held short vectors, the wave sums, the filter's next state, the
+# wave scalars (dpexp.physics.kernels_waves), the held eta_c's and the step's HEADING.
+R_K1, R_K2, R_K3, R_K4, R_XS, R_W, R_LW = WORK.offsets("k1", "k2", "k3", "k4", "stage", "scratch", "law_work")
 R_ETAC, R_MEAS, R_WF, R_DRIFT, R_WB = WORK.offsets("eta_c", "meas", "eta_wf", "drift", "w_b")
 R_CS, R_WOUT, R_FNEW = WORK.offsets("heading_c", "wave_sums", "filter_new")
 R_SC, R_CS0 = WORK.offsets("wave_sc", "heading0")
 H_COS, H_SIN, H_PSI = HEADING.offsets("cos", "sin", "psi")
 M_I, M_J, M_OFF, M_ORDER, M_AOFF = MEMORY_PAIR.offsets("i", "j", "offset", "order", "a_offset")
 WAVE_SUMS_SIZE, WAVE_SC_SIZE, HEADING_SIZE = WAVE_SUMS.size(), WAVE_SC.size(), HEADING.size()
+SCRATCH_SIZE = SCRATCH.size()
 STATUS_OK, STATUS_DIVERGED = 0, 1
 
 
 @njit(cache=True, inline="always")
-def _rhs(x, dx, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm, cs0):
+def _rhs(x, dx, lv, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0):
     """Closed-loop x_dot into ``dx``.
 
     ``w`` is scratch (layout SCRATCH): after the call it holds tau and the load parts. ``x``, ``dx``:
-    layout STATE. ``cs_c`` holds cos, sin of the held eta_c[2] (sampled sensors; layout HEADING);
-    without them the law sees x itself. ``cs0`` = cos, sin of psi at the step's start and that psi
-    (:func:`_cos_sin`).
+    layout STATE; ``lv`` = (x's law state, dx's law state, x's nu, tau in w, the law's work vector):
+    views made once per block. ``cs_c`` holds cos, sin of the held eta_c[2] (sampled sensors; layout
+    HEADING); without them the law sees x itself. ``cs0`` = cos, sin of psi at the step's start and that
+    psi (:func:`_cos_sin`).
     """
+    x_law, dx_law, nu, tau, law_work = lv
     u, v, r = x[X_NU], x[X_NU + 1], x[X_NU + 2]
     c, s = _cos_sin(x[X_ETA + 2], cs0)
     cc, sc = cs_c[H_COS], cs_c[H_SIN]
@@ -82,7 +85,7 @@ def _rhs(x, dx, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_
         for i in range(3):
             eta_c[i] = x[X_ETA + i]
         cc, sc = c, s
-    law(ctl, centers, iw2, eta_c, cc, sc, x, dx, eta_d, w)
+    law(lp, x_law, dx_law, law_work, eta_c, nu, cc, sc, eta_d, tau)
     environment_loads(pp, x, c, s, drift, w)
     dx[X_ETA] = c * u - s * v
     dx[X_ETA + 1] = s * u + c * v
@@ -91,7 +94,7 @@ def _rhs(x, dx, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_
         Di = P_D + 3 * i
         w[W_F + i] = w[W_TAU + i] + w[W_D + i] - (pp[Di] * u + pp[Di + 1] * v + pp[Di + 2] * r)
     if fm[0].shape[0] > 0:  # fm = (idx, A, B, C): any fluid-memory pair
-        _memory(x, dx, w, c, s, pp, fm, X_THETA + THETA_ROWS * iw2.shape[0])
+        _memory(x, dx, w, c, s, pp, fm, X_LAW + x_law.shape[0])
     for i in range(3):
         Mi = P_MINV + 3 * i
         dx[X_NU + i] = pp[Mi] * w[W_F] + pp[Mi + 1] * w[W_F + 1] + pp[Mi + 2] * w[W_F + 2]
@@ -160,31 +163,38 @@ def _stage(x, k, h, out):
 
 
 @njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
-def run_block(k0, k1, n_steps, log_every, row0, dt, x, xf, acc, noise_s, noise_b, log, log_theta, work,
-              wstate, wphase, plant, sens, ctl, centers, iw2, eta_d, band, max_pos, max_vel):
+def run_block(k0, k1, n_steps, log_every, row0, dt, x, xf, acc, noise_s, noise_b, log, log_state, work,
+              wstate, wphase, plant, sens, lp, wlog, eta_d, band, max_pos, max_vel):
     """Advance steps k0..k1-1 (and log t_{n_steps} when k1 == n_steps); returns (status, steps done).
 
-    Sample k // log_every goes to row k // log_every - ``row0`` of ``log``/``log_theta``: the whole run's
+    Sample k // log_every goes to row k // log_every - ``row0`` of ``log``/``log_state``: the whole run's
     log with ``row0`` = 0, or a buffer of one block's samples (dpexp.core.engine's streamed runs).
 
     ``x`` (state, layout STATE), ``xf`` (filter states, (3, order)), ``acc`` (ACC) and the workspaces
     ``work`` (rows WORK) and ``wstate``, ``wphase`` (the wave state: rows WAVE_ROWS, PHASORS) are updated
-    in place; noise rows are the block's standard normal draws; ``log``/``log_theta`` are the run's
-    preallocated logs (columns LOG; (3, l) weights); ``iw2`` = 1 / h_j^2. Every array is the caller's,
-    so the loop works on borrowed views (dpexp.numerics.borrow).
+    in place; noise rows are the block's standard normal draws; ``log`` (columns LOG, its tail the law's
+    work entries ``wlog``) and ``log_state`` (the law's state, whose width gives its size) are the run's
+    preallocated logs; ``lp`` is the law's parameter vector. Every array is the caller's, so the loop
+    works on borrowed views (dpexp.numerics.borrow).
     """
     x, xf, acc, noise_s, noise_b = borrow(x), borrow(xf), borrow(acc), borrow(noise_s), borrow(noise_b)
-    log, log_theta, v, ws, wz = borrow(log), borrow(log_theta), borrow(work), borrow(wstate), borrow(wphase)
-    ctl, centers, iw2, eta_d, band = borrow(ctl), borrow(centers), borrow(iw2), borrow(eta_d), borrow(band)
+    log, log_state, v, ws, wz = borrow(log), borrow(log_state), borrow(work), borrow(wstate), borrow(wphase)
+    lp, wlog, eta_d, band = borrow(lp), borrow(wlog), borrow(eta_d), borrow(band)
     pp = borrow(plant.pp)
     fm = (borrow(plant.fm_idx), borrow(plant.fm_A), borrow(plant.fm_B), borrow(plant.fm_C))
     wv = (borrow(plant.w_tab), borrow(plant.w_pos), borrow(plant.w_amp))
     filt = (borrow(sens.Ad), borrow(sens.Bd), borrow(sens.Cd), borrow(sens.Dd), borrow(sens.noise_std))
-    n, n_l, sampled = x.shape[0], iw2.shape[0], sens.sampled
+    n, n_law, sampled = x.shape[0], log_state.shape[1], sens.sampled
     k1_, k2_, k3_, k4_, xs = v[R_K1, :n], v[R_K2, :n], v[R_K3, :n], v[R_K4, :n], v[R_XS, :n]
-    w, eta_c, cs_c = v[R_W, :W_BETA + n_l], v[R_ETAC, :3], v[R_CS, :HEADING_SIZE]
-    w_b, drift = v[R_WB, :3], v[R_DRIFT, :3]
+    w, eta_c, cs_c = v[R_W, :SCRATCH_SIZE], v[R_ETAC, :3], v[R_CS, :HEADING_SIZE]
+    w_b, drift, lw = v[R_WB, :3], v[R_DRIFT, :3], v[R_LW]
     sc, empty, cs0 = v[R_SC, :WAVE_SC_SIZE], v[R_SC, :0], v[R_CS0, :HEADING_SIZE]
+    law_end, tau = X_LAW + n_law, w[W_TAU:W_TAU + 3]
+    x_law, xs_law, x_nu, xs_nu = x[X_LAW:law_end], xs[X_LAW:law_end], x[X_NU:X_NU + 3], xs[X_NU:X_NU + 3]
+    lv1 = (x_law, k1_[X_LAW:law_end], x_nu, tau, lw)
+    lv2 = (xs_law, k2_[X_LAW:law_end], xs_nu, tau, lw)
+    lv3 = (xs_law, k3_[X_LAW:law_end], xs_nu, tau, lw)
+    lv4 = (xs_law, k4_[X_LAW:law_end], xs_nu, tau, lw)
     wave_init(plant, x, k0 * dt, dt, ws, wz, sc)
     sq = 1.0 / np.sqrt(dt)  # white noise of unit intensity, held over the step
     last = k1 + 1 if k1 == n_steps else k1
@@ -193,18 +203,18 @@ def run_block(k0, k1, n_steps, log_every, row0, dt, x, xf, acc, noise_s, noise_b
                noise_s, noise_b, sq)
         logging = k % log_every == 0
         row = log[k // log_every - row0] if logging else empty
-        _rhs(x, k1_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm, cs0)
+        _rhs(x, k1_, lv1, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0)
         if logging:
-            _log_state(row, log_theta[k // log_every - row0], x, v, w, n_l)
+            _log_state(row, log_state[k // log_every - row0], x, v, w, lw, wlog)
         if k == n_steps:
             break
         _accumulate(acc, x, w, eta_d, band, k * dt, dt)
         _stage(x, k1_, 0.5 * dt, xs)
-        _rhs(xs, k2_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm, cs0)
+        _rhs(xs, k2_, lv2, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0)
         _stage(x, k2_, 0.5 * dt, xs)
-        _rhs(xs, k3_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm, cs0)
+        _rhs(xs, k3_, lv3, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0)
         _stage(x, k3_, dt, xs)
-        _rhs(xs, k4_, w, eta_c, cs_c, sampled, w_b, drift, pp, ctl, centers, iw2, eta_d, fm, cs0)
+        _rhs(xs, k4_, lv4, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0)
         for i in range(n):
             x[i] += dt / 6.0 * (k1_[i] + 2.0 * k2_[i] + 2.0 * k3_[i] + k4_[i])
         if not _healthy(x, max_pos, max_vel):
@@ -234,9 +244,9 @@ def _sense(j, x, v, ws, wz, sc, wv, dh, newman, filt, xf, wave_on, sampled, nois
 
 
 @njit(cache=True, inline="always")
-def _log_state(row, theta_row, x, v, w, n_l):
+def _log_state(row, state_row, x, v, w, lw, wlog):
     """One log sample: the state, the measurement, what the law saw, tau and the loads (``w`` as the
-    first RK4 stage left it), and theta."""
+    first RK4 stage left it), the law's logged work entries (indices ``wlog``) and its state."""
     for i in range(3):
         row[L_ETA + i] = x[X_ETA + i]
         row[L_NU + i] = x[X_NU + i]
@@ -244,7 +254,6 @@ def _log_state(row, theta_row, x, v, w, n_l):
         row[L_WF + i] = v[R_WF, i]
         row[L_ETAC + i] = v[R_ETAC, i]
         row[L_NUC + i] = x[X_NU + i]
-        row[L_A1D + i] = w[W_A1D + i]
         row[L_TAU + i] = w[W_TAU + i]
         row[L_DIST + i] = w[W_D + i]
         row[L_BIAS + i] = w[W_BIAS + i]
@@ -252,10 +261,10 @@ def _log_state(row, theta_row, x, v, w, n_l):
         row[L_WIND + i] = w[W_WIND + i]
         row[L_CUR + i] = w[W_CUR + i]
         row[L_XFLOW + i] = w[W_XFLOW + i]
-    row[L_DELTA] = x[X_DELTA]
-    for i in range(THETA_ROWS):
-        for m in range(n_l):
-            theta_row[i, m] = x[X_THETA + i * n_l + m]
+    for i in range(wlog.shape[0]):
+        row[L_LAW + i] = lw[wlog[i]]
+    for i in range(state_row.shape[0]):
+        state_row[i] = x[X_LAW + i]
 
 
 @njit(cache=True, inline="always")
@@ -289,5 +298,6 @@ def _healthy(x, max_pos, max_vel):
 
 # run_block inlines kernels from other files and every kernel reads dpexp.numerics.layout: the numba cache of
 # each compiled function here is keyed on all these sources (dpexp.numerics.jitcache).
-KERNEL_MODULES = (sys.modules[__name__], kernels, kernels_waves, borrow_module, layout_module)
+KERNEL_MODULES = (sys.modules[__name__], sys.modules[LAW_HOME], loads, kernels_waves, angles, borrow_module,
+                  layout_module)
 CACHE_KEYED = key_caches(sys.modules[__name__], KERNEL_MODULES)

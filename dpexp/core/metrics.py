@@ -29,9 +29,9 @@ UNITS = {
 }
 
 
-def compute_metrics(acc: np.ndarray, steps: int, dt: float, theta: np.ndarray | None,
-                    delta_hat: float | None, status: str) -> dict[str, float]:
-    """Metrics of one run from the engine's accumulators and the final adaptive state.
+def compute_metrics(acc: np.ndarray, steps: int, dt: float, status: str) -> dict[str, float]:
+    """Metrics of one run from the engine's accumulators (a law's own metrics, such as the NN weight
+    norms, come from its component's ``metrics``).
 
     Parameters
     ----------
@@ -39,10 +39,6 @@ def compute_metrics(acc: np.ndarray, steps: int, dt: float, theta: np.ndarray | 
         The engine's accumulators (layout dpexp.numerics.layout.ACC).
     steps, dt :
         Steps integrated and the step (s); the simulated horizon is steps * dt.
-    theta : ndarray (3, l) or None
-        Final NN weights (None for laws without them).
-    delta_hat : float or None
-        Final robust-term estimate (proposed law only).
     status : str
         ``ok`` or ``diverged``; a diverged run has no settling time.
     """
@@ -58,10 +54,4 @@ def compute_metrics(acc: np.ndarray, steps: int, dt: float, theta: np.ndarray | 
         out[f"mean_abs_{a}_settled"] = after
         out[f"iae_{a}"] = total
         out[f"control_energy_{DOFS[i]}"] = float(sums["energy"][i])
-    if theta is not None and theta.size:
-        for i, d in enumerate(DOFS):
-            out[f"theta_norm_{d}"] = float(np.linalg.norm(theta[i]))
-        out["theta_norm"] = float(np.linalg.norm(theta))
-    if delta_hat is not None:
-        out["delta_hat_final"] = float(delta_hat)
     return out

@@ -12,16 +12,14 @@ from typing import NamedTuple
 import numpy as np
 from scipy import signal
 
-from dpexp.config.schema import Config, OpenLoopConfig, ProposedConfig
-from dpexp.control.kernels import LAW_BASELINE, LAW_OPEN, LAW_PROPOSED, RBF_LIMIT
-from dpexp.control.rbf import rbf_centers
-from dpexp.numerics.layout import CONTROL, MEMORY_PAIR, PLANT, STATE, WAVE_TABLE, state_tail
+from dpexp.config.laws import packed
+from dpexp.config.schema import Config
+from dpexp.core.wiring import loop_for
+from dpexp.numerics.component import Component
+from dpexp.numerics.layout import LOG, MEMORY_PAIR, PLANT, STATE, WAVE_TABLE
 from dpexp.physics.bias import noise_gain
 from dpexp.physics.current import current_velocity
 from dpexp.physics.wind import BLENDERMANN, RHO_AIR, wind_velocity_towards
-
-LAWS = {"open_loop": LAW_OPEN, "proposed": LAW_PROPOSED, "baseline": LAW_BASELINE}
-RBF_INPUTS = CONTROL.width("rbf_low")  # the NN input s = [nu; alpha1_dot]: one centre coordinate each
 
 
 class Plant(NamedTuple):
@@ -57,15 +55,28 @@ class Sensors(NamedTuple):
     Dd: np.ndarray  # (3,)
 
 
+class Law(NamedTuple):
+    """The run's law: its component, parameter vector, initial state, tail sizes (PARAMS, STATE, WORK),
+    work size, the SIGNALS this config produces, the work entries logged (indices, in SIGNALS order)
+    and its loop module."""
+
+    component: Component
+    params: np.ndarray
+    x0: np.ndarray
+    tails: dict
+    work_size: int
+    present: tuple
+    wlog: np.ndarray
+    loop: object  # the module whose run_block calls this law (dpexp.core.wiring.loop_for)
+
+
 @dataclass(frozen=True)
 class Problem:
     """Everything one run needs, in SI."""
 
     plant: Plant
     sens: Sensors
-    ctl: np.ndarray
-    centers: np.ndarray
-    widths: np.ndarray
+    law: Law
     x0: np.ndarray
     xf0: np.ndarray
     eta_d: np.ndarray
@@ -78,6 +89,11 @@ class Problem:
     seed: int
     waves: object | None  # dpexp.physics.wave_field.WaveField, or None
     wave_model: str
+
+    @property
+    def log_size(self) -> int:
+        """Columns of the engine's log: LOG's fixed fields and the law's logged work entries."""
+        return LOG.size(law=self.law.wlog.shape[0])
 
 
 def filter_chain(lowpass_T: float, notch: bool, num: list[float], den: list[float], dt: float):
@@ -121,41 +137,16 @@ def _sensors(cfg: Config, waves_on: bool) -> tuple[Sensors, np.ndarray]:
     return sens, np.ascontiguousarray(xf0)
 
 
-def controller_vector(ctl) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The law's parameters in the engine's layout (dpexp.numerics.layout.CONTROL, the RBF data of
-    :func:`rbf_fields` included), centres (l, 6) and widths (l,)."""
-    values: dict[str, object] = {"law": LAWS[ctl.name]}
-    if isinstance(ctl, OpenLoopConfig):
-        values["tau"] = ctl.tau
-        return CONTROL.pack(values, rbf_K=0), np.zeros((0, RBF_INPUTS)), np.zeros(0)
-    values.update(K1=ctl.K1, K2=ctl.K2, Gamma=ctl.Gamma, sigma=ctl.sigma)
-    if isinstance(ctl, ProposedConfig):
-        values.update(dead_zone=ctl.dead_zone, rho=ctl.rho, gamma1=ctl.gamma1, gamma2=ctl.gamma2)
-    centers = rbf_centers(ctl.center_low, ctl.center_high, ctl.nodes)
-    widths = np.full(ctl.nodes, float(ctl.width))
-    values.update(rbf_fields(centers, widths))
-    return CONTROL.pack(values, rbf_K=ctl.nodes), centers, widths
-
-
-def rbf_fields(centers: np.ndarray, widths: np.ndarray) -> dict[str, object]:
-    """The factorised-RBF data of dpexp.control.kernels.rbf by CONTROL field (rbf_fast, rbf_low, rbf_step,
-    rbf_ih2, rbf_lkmax, rbf_K); empty without nodes.
-
-    rbf_fast is 1 when the centres are a per-dimension linspace kappa_j = low + j step and all widths are
-    equal (the paper's layout, Hu et al. 2019, Sec. 4.1); then beta_j = C K_j q^j exactly (kernels.rbf).
-    """
-    n_l = len(widths)
-    if n_l == 0:
-        return {}
-    low = centers[0]
-    step = (centers[-1] - low) / (n_l - 1) if n_l > 1 else np.zeros(RBF_INPUTS)
-    lin = low + np.arange(n_l)[:, None] * step
-    scale = max(float(np.abs(centers).max()), 1.0)
-    fast = np.allclose(centers, lin, rtol=0.0, atol=1e-13 * scale) and np.all(widths == widths[0])
-    ih2 = 1.0 / widths[0] ** 2
-    logk = -np.sum(centers * centers, axis=1) * ih2
-    return {"rbf_fast": float(fast and np.abs(logk).max() < RBF_LIMIT), "rbf_low": low, "rbf_step": step,
-            "rbf_ih2": ih2, "rbf_lkmax": np.abs(logk).max(), "rbf_K": np.exp(logk)}
+def law_problem(cfg: Config) -> Law:
+    """The law of a validated config packed for the loop (dpexp.config.laws.packed: its component's
+    ``pack``, sizes checked), the work entries it logs and the loop module that calls it."""
+    comp, params, x0, tails = packed(cfg.controller, cfg.ship.M, cfg.ship.D, cfg.sim.dt)
+    work, wtail = comp.WORK, tails.get("WORK", {})
+    present = tuple(name for name in comp.SIGNALS if name not in comp.absent(cfg.controller))
+    logged = [np.arange(work.size(**wtail))[work.slice(comp.SIGNALS[name].field or name, **wtail)]
+              for name in present if comp.SIGNALS[name].of == "work"]
+    wlog = np.concatenate(logged).astype(np.int64) if logged else np.zeros(0, np.int64)
+    return Law(comp, params, x0, tails, work.size(**wtail), present, wlog, loop_for(comp))
 
 
 def plant_vector(cfg: Config) -> np.ndarray:
@@ -243,22 +234,18 @@ def build_problem(cfg: Config, field=None, wave_model: str = "none", memory=None
     """The numeric problem of a validated config; ``field`` is the run's wave field (or None),
     ``memory`` its fluid-memory fit (a dpexp.physics.hydro.FluidMemory, or None).
 
-    State x: layout dpexp.numerics.layout.STATE (eta, nu, b, delta_hat, theta (3, l), fluid-memory states).
+    State x: layout dpexp.numerics.layout.STATE (eta, nu, b, the law's state, fluid-memory states).
     """
     sim = cfg.sim
     deg = np.array([1.0, 1.0, np.pi / 180])
-    ctl, centers, widths = controller_vector(cfg.controller)
+    law = law_problem(cfg)
     plant = _plant(cfg, field, memory)
-    tail = state_tail(len(widths), len(plant.fm_B))
-    x0 = STATE.pack({"eta": np.array(sim.eta0) * deg, "nu": np.array(sim.nu0) * deg}, **tail)
+    tail = {"law": law.x0.shape[0], "memory": len(plant.fm_B)}
+    x0 = STATE.pack({"eta": np.array(sim.eta0) * deg, "nu": np.array(sim.nu0) * deg, "law": law.x0}, **tail)
     if cfg.sea.bias.enabled:
         STATE.put(x0, "b", np.array(cfg.sea.bias.b0) * 1e3, **tail)
-    if not isinstance(cfg.controller, OpenLoopConfig):
-        STATE.put(x0, "theta", np.full(tail["theta"], float(cfg.controller.theta0)), **tail)
-    if isinstance(cfg.controller, ProposedConfig):
-        STATE.put(x0, "delta_hat", cfg.controller.delta_hat0, **tail)
     sens, xf0 = _sensors(cfg, field is not None)
     n_steps = int(round(sim.duration / sim.dt))
-    return Problem(plant, sens, ctl, centers, widths, x0, xf0, np.array(sim.eta_d) * deg,
-                   np.array(sim.settle_band) * deg, sim.dt, n_steps, int(round(sim.log_dt / sim.dt)),
-                   sim.max_position, sim.max_velocity, sim.seed, field, wave_model)
+    return Problem(plant, sens, law, x0, xf0, np.array(sim.eta_d) * deg, np.array(sim.settle_band) * deg,
+                   sim.dt, n_steps, int(round(sim.log_dt / sim.dt)), sim.max_position, sim.max_velocity,
+                   sim.seed, field, wave_model)

@@ -15,14 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dpexp.config.schema import Config, OpenLoopConfig, ProposedConfig
-from dpexp.control import open_loop
-from dpexp.control.baseline import baseline
-from dpexp.control.proposed import NNLaw, update
-from dpexp.control.rbf import rbf_centers
+from dpexp.config.schema import Config
 from dpexp.core import engine as eng
-from dpexp.core.problem import filter_chain
-from dpexp.numerics.layout import ACC, LOG, STATE, THETA_ROWS, state_tail
+from dpexp.core.problem import Law, filter_chain
+from dpexp.core.signals import named
+from dpexp.numerics.layout import ACC, LOG, STATE
 from dpexp.physics.bias import bias_rhs, noise_gain
 from dpexp.physics.current import crossflow_drag, current_velocity, relative_velocity
 from dpexp.physics.vessel import Vessel, rotation, vessel_rhs, wrap
@@ -37,8 +34,7 @@ class _Loop:
     """The run's parameters as the numpy modules take them."""
 
     vessel: Vessel
-    law: NNLaw | None
-    tau_open: np.ndarray
+    law: Law  # packed as for the engine (dpexp.core.problem.law_problem); its numpy twin is called
     wind: tuple  # (speed, beta_towards, coefficients, AF, AL, sL, Loa)
     v_c: np.ndarray
     T_b: np.ndarray
@@ -46,49 +42,34 @@ class _Loop:
     eta_d: np.ndarray
     crossflow: tuple | None  # (Lpp, B, T, C_D) when the cross-flow drag is on
     memory: dict  # (i, j) -> (A_r, B_r, C_r) fluid-memory fits, state offsets in the order given
-    tail: dict  # the sizes of STATE's tail fields (theta, memory)
+    tail: dict  # the sizes of STATE's tail fields (law, memory)
 
 
-def _loop(cfg: Config, memory=None) -> _Loop:
-    ship, sea, ctl = cfg.ship, cfg.sea, cfg.controller
-    law = None
-    if not isinstance(ctl, OpenLoopConfig):
-        centers = rbf_centers(ctl.center_low, ctl.center_high, ctl.nodes)
-        proposed = isinstance(ctl, ProposedConfig)
-        extra = dict(dead_zone=np.array(ctl.dead_zone, float), rho=ctl.rho, gamma1=ctl.gamma1,
-                     gamma2=ctl.gamma2, delta_hat0=ctl.delta_hat0) if proposed else {}
-        law = NNLaw(np.array(ctl.K1, float), np.array(ctl.K2, float), centers,
-                    np.full(ctl.nodes, float(ctl.width)), np.array(ctl.Gamma, float),
-                    np.array(ctl.sigma, float), ctl.theta0, True, **extra)
-        law = law if proposed else baseline(law)
+def _loop(cfg: Config, law: Law, memory=None) -> _Loop:
+    ship, sea = cfg.ship, cfg.sea
     w = ship.wind
     beta = wind_velocity_towards(sea.wind.speed, sea.wind.direction, sea.wind.convention)
     wind = (sea.wind.speed, beta, BLENDERMANN[w.vessel_type], w.AF, w.AL, w.sL, w.Loa)
     b = sea.bias
     std = np.array(b.std) * 1e3 if b.enabled else np.zeros(3)
     T = np.array(b.T, float)
-    tau = open_loop.update(ctl.tau) if isinstance(ctl, OpenLoopConfig) else np.zeros(3)
     pairs = dict(sorted(memory.pairs.items())) if memory is not None else {}
-    tail = state_tail(0 if law is None else len(law.widths), sum(a.shape[0] for a, _, _ in pairs.values()))
-    return _Loop(Vessel(np.array(ship.M, float), np.array(ship.D, float)), law, tau, wind,
+    tail = {"law": law.x0.shape[0], "memory": sum(a.shape[0] for a, _, _ in pairs.values())}
+    return _Loop(Vessel(np.array(ship.M, float), np.array(ship.D, float)), law, wind,
                  current_velocity(sea.current.speed, sea.current.direction), T, noise_gain(std, T),
                  np.array(cfg.sim.eta_d) * DEG,
                  (ship.Lpp, ship.B, ship.T, ship.crossflow_cd) if ship.crossflow else None, pairs, tail)
 
 
 def _rhs(lp: _Loop, x: np.ndarray, eta_law: np.ndarray, w_b: np.ndarray, drift: np.ndarray):
-    """Closed-loop x_dot and the logged parts (tau, alpha1_dot, d, bias, drift, wind, current,
-    cross-flow)."""
+    """Closed-loop x_dot and the logged parts (tau, the law's work vector, d, bias, drift, wind, current,
+    cross-flow); the law is its component's numpy twin."""
     xs, dx = STATE.unpack(x, **lp.tail), np.zeros_like(x)
     eta, nu, b = xs["eta"], xs["nu"], xs["b"]
-    if lp.law is None:
-        tau, a1d = lp.tau_open, np.zeros(3)
-    else:
-        theta = xs["theta"].reshape(THETA_ROWS, -1)
-        tau, theta_dot, delta_dot, a1d = update(lp.law, eta_law.copy(), nu, lp.eta_d, theta,
-                                                xs["delta_hat"][0])
-        STATE.put(dx, "theta", theta_dot, **lp.tail)
-        STATE.put(dx, "delta_hat", delta_dot, **lp.tail)
+    tau, work = np.zeros(3), np.zeros(lp.law.work_size)
+    e = eta_law.copy()
+    lp.law.component.twin(lp.law.params, xs["law"].copy(), STATE.get(dx, "law", **lp.tail), work, e,
+                          nu.copy(), np.cos(e[2]), np.sin(e[2]), lp.eta_d, tau)
     speed = lp.wind[0]
     wind = wind_force(nu, eta[2], *lp.wind) if speed != 0.0 else np.zeros(3)
     nu_r = relative_velocity(nu, eta[2], lp.v_c)
@@ -108,19 +89,19 @@ def _rhs(lp: _Loop, x: np.ndarray, eta_law: np.ndarray, w_b: np.ndarray, drift: 
     STATE.put(dx, "eta", eta_dot)
     STATE.put(dx, "nu", nu_dot)
     STATE.put(dx, "b", bias_rhs(b, w_b, lp.T_b, lp.E_b))
-    return dx, (tau, a1d, d, bias, drift, wind, current, cross)
+    return dx, (tau, work, d, bias, drift, wind, current, cross)
 
 
-def _log(row: np.ndarray, x, meas, eta_c, wf, parts, tail: dict) -> None:
-    """One log row (columns LOG by signal name)."""
-    tau, a1d, d, bias, drift, wind, current, cross = parts
-    xs = STATE.unpack(x, **tail)
+def _log(row: np.ndarray, x, meas, eta_c, wf, parts, lp: _Loop) -> None:
+    """One log row (columns LOG by signal name; its tail the law's logged work entries)."""
+    tau, work, d, bias, drift, wind, current, cross = parts
+    xs = STATE.unpack(x, **lp.tail)
     signals = {"eta": xs["eta"], "nu": xs["nu"], "eta_measured": meas, "controller/eta": eta_c,
-               "controller/nu": xs["nu"], "controller/alpha1_dot": a1d, "tau": tau, "disturbance": d,
+               "controller/nu": xs["nu"], "tau": tau, "disturbance": d,
                "disturbance_parts/bias": bias, "disturbance_parts/drift": drift,
                "disturbance_parts/wind": wind, "disturbance_parts/current": current,
-               "disturbance_parts/crossflow": cross, "eta_wf": wf, "controller/delta_hat": xs["delta_hat"]}
-    row[:] = LOG.pack(signals, complete=True)
+               "disturbance_parts/crossflow": cross, "eta_wf": wf, "law": work[lp.law.wlog]}
+    row[:] = LOG.pack(signals, complete=True, law=lp.law.wlog.shape[0])
 
 
 def _accumulate(acc, x, tau, eta_d, band, t, dt) -> None:
@@ -179,13 +160,13 @@ def integrate_reference(cfg: Config, field=None, memory=None) -> eng.Trajectory:
     Returns what engine.integrate returns."""
     from dpexp.core.problem import build_problem
 
-    prob = build_problem(cfg, field, memory=memory)  # the run's scalars (steps, bands, x0): no kernel code
-    lp = _loop(cfg, memory)
+    prob = build_problem(cfg, field, memory=memory)  # the run's scalars (steps, bands, x0) and packed law
+    lp = _loop(cfg, prob.law, memory)
     dt, n_steps, every = prob.dt, prob.n_steps, prob.log_every
     filt, xf, std, wave_on, sampled = _sensors(cfg, prob, field is not None)
     n_log = n_steps // every + 1
-    log = np.full((n_log, LOG.size()), np.nan)
-    theta = np.full((n_log, THETA_ROWS, len(prob.widths)), np.nan)
+    log = np.full((n_log, prob.log_size), np.nan)
+    state = np.full((n_log, prob.law.x0.shape[0]), np.nan)
     x, acc = prob.x0.copy(), ACC.zeros()
     rng_s, rng_b, _ = eng.noise_streams(cfg.sim.seed)
     status, done = "ok", n_steps
@@ -203,8 +184,8 @@ def integrate_reference(cfg: Config, field=None, memory=None) -> eng.Trajectory:
         held = (lambda xs, e=eta_c: e) if sampled else (lambda xs: STATE.get(xs, "eta").copy())
         k1, parts = _rhs(lp, x, held(x), w_b, drift)
         if k % every == 0:
-            _log(log[k // every], x, meas, held(x), wf, parts, lp.tail)
-            theta[k // every] = STATE.get(x, "theta", **lp.tail).reshape(THETA_ROWS, -1)
+            _log(log[k // every], x, meas, held(x), wf, parts, lp)
+            state[k // every] = STATE.get(x, "law", **lp.tail)
         if k == n_steps:
             break
         _accumulate(acc, x, parts[0], prob.eta_d, prob.band, t, dt)
@@ -219,5 +200,5 @@ def integrate_reference(cfg: Config, field=None, memory=None) -> eng.Trajectory:
             status, done = "diverged", k + 1
             break
     rows = min((done - 1) // every + 1, n_log) if status != "ok" else n_log
-    return eng.Trajectory(np.arange(rows) * every * dt, log[:rows], theta[:rows], status, min(done, n_steps),
-                          acc, x)
+    return eng.Trajectory(named(prob, np.arange(rows) * every * dt, log[:rows], state[:rows]), status,
+                          min(done, n_steps), acc, x)

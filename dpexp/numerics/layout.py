@@ -1,18 +1,18 @@
 """Declared layouts: every packed vector of the compiled loop, declared once by named fields in order.
 
 A :class:`Layout` gives each field's offset (a plain int), slice and size, the vector's total size, and
-named pack/unpack helpers for numpy. The packers (dpexp.core.problem), the kernels (dpexp.control.kernels,
-dpexp.physics.kernels_waves, dpexp.core.loop), the numpy reference, the logger (dpexp.apps.runner) and the
-metrics use these names; no module keeps an offset of its own. A kernel module turns the fields it reads into
-module-level ints, ``P_MINV = PLANT.offset("Minv")``: numba freezes module globals as compile-time
-constants, so a named offset costs nothing in the loop.
+named pack/unpack helpers for numpy. The packers (dpexp.core.problem and each component's ``pack``), the
+kernels (dpexp.core.loop, dpexp.physics.loads, dpexp.physics.kernels_waves, each component), the numpy
+reference, the logger and the metrics use these names; no module keeps an offset of its own. A kernel
+module turns the fields it reads into module-level ints, ``P_MINV = PLANT.offset("Minv")``: numba
+freezes module globals as compile-time constants, so a named offset costs nothing in the loop.
 
-Tail fields. Fields whose size depends on the run (the NN weights theta, the fluid-memory states, the
-RBF factors K_j, the basis outputs beta_j) are declared as a layout's ``tail``: they follow every fixed
-field, in the order declared, and their sizes are given by keyword wherever a size or a later tail's
-offset is asked for (``STATE.size(theta=3 * l, memory=n)``). The first tail field's offset is fixed
-(a compile-time constant like any other); a kernel reaches a later one from it and the sizes before it,
-as ``X_THETA + THETA_ROWS * l`` for the memory states.
+Tail fields. Fields whose size depends on the run (the law's state, the fluid-memory states, the NN
+weights, the RBF factors K_j) are declared as a layout's ``tail``: they follow every fixed field, in the
+order declared, and their sizes are given by keyword wherever a size or a later tail's offset is asked
+for (``STATE.size(law=n_law, memory=n)``). The first tail field's offset is fixed (a compile-time
+constant like any other); a kernel reaches a later one from it and the sizes before it, as
+``X_LAW + n_law`` for the memory states.
 
 This module imports numpy only: the config layer (dpexp.config.budget) reads sizes without loading numba.
 """
@@ -160,54 +160,37 @@ PLANT = Layout(
     ("crossflow", 1), ("Lpp", 1), ("B", 1), ("T", 1), ("crossflow_cd", 1),
 )
 
-# The controller vector ``ctl`` (dpexp.core.problem.controller_vector): the law's kind and parameters, then
-# the data of the factorised RBF network (kernels.rbf): a flag (1: centres on a per-dimension linspace
-# with one width), the lower corner, the step, 1/h^2, the largest |log K_j|, then K_j (l entries).
-CONTROL = Layout(
-    ("law", 1), ("K1", 3), ("K2", 3), ("Gamma", 3), ("sigma", 3), ("dead_zone", 3),
-    ("rho", 1), ("gamma1", 1), ("gamma2", 1), ("tau", 3),
-    ("rbf_fast", 1), ("rbf_low", 6), ("rbf_step", 6), ("rbf_ih2", 1), ("rbf_lkmax", 1),
-    tail=("rbf_K",),
-)
+# The closed-loop state x (dpexp.core.problem.build_problem): eta, nu, the earth-fixed bias b, then the
+# law's own state (its STATE layout, dpexp.numerics.component) and the fluid-memory states.
+STATE = Layout(("eta", 3), ("nu", 3), ("b", 3), tail=("law", "memory"))
 
-# The closed-loop state x (dpexp.core.problem.build_problem): eta, nu, the earth-fixed bias b, the robust
-# estimate delta_hat, then the NN weights theta (THETA_ROWS x l, row-major) and the fluid-memory states.
-STATE = Layout(("eta", 3), ("nu", 3), ("b", 3), ("delta_hat", 1), tail=("theta", "memory"))
-THETA_ROWS = 3  # one row of weights per DOF (surge, sway, yaw)
-
-
-def state_tail(n_l: int, n_memory: int) -> dict[str, int]:
-    """The tail sizes of STATE for l nodes and ``n_memory`` fluid-memory states."""
-    return {"theta": THETA_ROWS * n_l, "memory": n_memory}
-
-
-# The scratch vector ``w`` of one right-hand side: tau, alpha1_dot, d, the force sum, the parts of d
-# (bias, drift, wind, current, cross-flow), then beta_j (l entries). Offsets, not views: views cost
-# reference counting.
-SCRATCH = Layout(("tau", 3), ("alpha1_dot", 3), ("d", 3), ("force", 3), ("bias", 3), ("drift", 3),
-                 ("wind", 3), ("current", 3), ("crossflow", 3), tail=("beta",))
+# The scratch vector ``w`` of one right-hand side: tau, d, the force sum, the parts of d (bias, drift,
+# wind, current, cross-flow).
+SCRATCH = Layout(("tau", 3), ("d", 3), ("force", 3), ("bias", 3), ("drift", 3), ("wind", 3), ("current", 3),
+                 ("crossflow", 3))
 
 # The metric accumulators (every RK4 step): integral of |e|, its value at the last time outside the
 # band, integral of tau^2, and that time.
 ACC = Layout(("abs_error", 3), ("abs_error_out", 3), ("energy", 3), ("t_out", 1))
 
-# The per-sample log (theta is logged apart, as (3, l) per sample): fields are the run file's signal
-# names (dpexp.apps.runner.UNITS gives their units).
+# The per-sample log (the law's state is logged apart, one row per sample): fixed fields are the run
+# file's signal names (dpexp.core.engine.UNITS gives their units); the tail holds the law's logged work
+# entries (its SIGNALS of WORK, in order).
 LOG = Layout(
     ("eta", 3), ("nu", 3), ("eta_measured", 3), ("controller/eta", 3), ("controller/nu", 3),
-    ("controller/alpha1_dot", 3), ("tau", 3), ("disturbance", 3), ("disturbance_parts/bias", 3),
+    ("tau", 3), ("disturbance", 3), ("disturbance_parts/bias", 3),
     ("disturbance_parts/drift", 3), ("disturbance_parts/wind", 3), ("disturbance_parts/current", 3),
-    ("disturbance_parts/crossflow", 3), ("eta_wf", 3), ("controller/delta_hat", 1),
+    ("disturbance_parts/crossflow", 3), ("eta_wf", 3), tail=("law",),
 )
 
 # cos, sin of a heading and the heading itself (the step's psi for the stage trigonometry; the held
 # eta_c's for the law).
 HEADING = Layout(("cos", 1), ("sin", 1), ("psi", 1))
 
-# Rows of the per-run workspace (dpexp.core.engine.workspace): the RK4 slopes and stage, the scratch w, the
-# held eta_c, measurement, wave motion, drift and bias noise, cos and sin of eta_c, the wave sums, the
-# filter's next state, the wave scalars, and the step's HEADING.
-WORK = rows("k1", "k2", "k3", "k4", "stage", "scratch", "eta_c", "meas", "eta_wf", "drift", "w_b",
+# Rows of the per-run workspace (dpexp.core.engine.workspace): the RK4 slopes and stage, the scratch w,
+# the law's work vector, the held eta_c, measurement, wave motion, drift and bias noise, cos and sin of
+# eta_c, the wave sums, the filter's next state, the wave scalars, and the step's HEADING.
+WORK = rows("k1", "k2", "k3", "k4", "stage", "scratch", "law_work", "eta_c", "meas", "eta_wf", "drift", "w_b",
             "heading_c", "wave_sums", "filter_new", "wave_sc", "heading0")
 
 # Columns of the wave table (K, Nh, ·) per component and heading: Re H, Im H (surge, sway, yaw), then the
@@ -237,6 +220,6 @@ WAVE_SUMS = Layout(("motion", 3), ("newman_dz", 6), ("newman_z", 2))
 # the velocity, the pair's offset among the memory states, its order n, the offset of its A in fm_A.
 MEMORY_PAIR = Layout(("i", 1), ("j", 1), ("offset", 1), ("order", 1), ("a_offset", 1))
 
-LAYOUTS = {"PLANT": PLANT, "CONTROL": CONTROL, "STATE": STATE, "SCRATCH": SCRATCH, "ACC": ACC, "LOG": LOG,
+LAYOUTS = {"PLANT": PLANT, "STATE": STATE, "SCRATCH": SCRATCH, "ACC": ACC, "LOG": LOG,
            "HEADING": HEADING, "WORK": WORK, "WAVE_TABLE": WAVE_TABLE, "WAVE_ROWS": WAVE_ROWS,
            "WAVE_SC": WAVE_SC, "PHASORS": PHASORS, "WAVE_SUMS": WAVE_SUMS, "MEMORY_PAIR": MEMORY_PAIR}

@@ -1,0 +1,75 @@
+"""The named signals of a run: the engine's log columns and the law's own signals, by run-file name, with
+units.
+
+The loop logs LOG's fixed fields (dpexp.numerics.layout.LOG: the state, the measurement, what the law
+saw, tau and the loads), then the law's logged WORK entries (LOG's tail), and the law's whole state
+apart. :func:`named` turns those columns into arrays named as in run.h5; a law's signals are
+``controller/<name>`` with the shapes and units its SIGNALS declare (dpexp.numerics.component).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dpexp.numerics.layout import LOG
+
+UNITS = {
+    "time": "s", "eta": "m, m, rad", "nu": "m/s, m/s, rad/s", "eta_measured": "m, m, rad",
+    "controller/eta": "m, m, rad", "controller/nu": "m/s, m/s, rad/s", "tau": "N, N, N m",
+    "disturbance": "N, N, N m",
+    **{f"disturbance_parts/{p}": "N, N, N m" for p in ("bias", "drift", "wind", "current", "crossflow")},
+    "eta_wf": "m, m, rad", "waves/omega": "rad/s", "waves/direction": "rad", "waves/amplitude": "m",
+    "waves/phase": "rad",
+}
+LAW_GROUP = "controller"  # a law's signals are written under /controller
+_FIXED = [(name, LOG.slice(name)) for name in LOG.names if name not in LOG.tail]
+
+
+def _shaped(data: np.ndarray, shape: tuple) -> np.ndarray:
+    """Rows of ``data`` in the per-sample ``shape`` (() : a scalar per sample for one column)."""
+    if not shape:
+        return np.ascontiguousarray(data[:, 0] if data.shape[1] == 1 else data)
+    known = int(np.prod([n for n in shape if n != -1]))
+    full = tuple(data.shape[1] // known if n == -1 else n for n in shape)  # -1 resolved with no rows too
+    return np.ascontiguousarray(data.reshape((data.shape[0], *full)))
+
+
+def named(problem, time: np.ndarray, log: np.ndarray, state: np.ndarray) -> dict[str, np.ndarray]:
+    """The signals of log rows by run-file name: ``time``, LOG's fixed fields, and the law's time-series
+    SIGNALS (its logged WORK entries from LOG's tail, its STATE fields from ``state``)."""
+    out = {"time": time}
+    for name, cols in _FIXED:
+        out[name] = _shaped(log[:, cols], ())
+    law = problem.law
+    comp, tails = law.component, law.tails
+    col = LOG.offset("law")
+    for name in law.present:
+        sig = comp.SIGNALS[name]
+        field = sig.field or name
+        if sig.of == "work":
+            width = comp.WORK.width(field, **tails.get("WORK", {}))
+            out[f"{LAW_GROUP}/{name}"] = _shaped(log[:, col:col + width], sig.shape)
+            col += width
+        elif sig.of == "state":
+            data = state[:, comp.STATE.slice(field, **tails.get("STATE", {}))]
+            out[f"{LAW_GROUP}/{name}"] = _shaped(data, sig.shape)
+    return out
+
+
+def constants(problem) -> dict[str, np.ndarray]:
+    """The law's SIGNALS of its PARAMS (written once, e.g. the RBF centres), by run-file name."""
+    law = problem.law
+    comp, tails = law.component, law.tails.get("PARAMS", {})
+    out = {}
+    for name in law.present:
+        sig = comp.SIGNALS[name]
+        if sig.of == "params":
+            data = law.params[comp.PARAMS.slice(sig.field or name, **tails)]
+            out[f"{LAW_GROUP}/{name}"] = np.ascontiguousarray(data.reshape(sig.shape) if sig.shape else data)
+    return out
+
+
+def units(problem) -> dict[str, str]:
+    """Units of every signal a run of ``problem`` can write, by run-file name."""
+    comp = problem.law.component
+    return {**UNITS, **{f"{LAW_GROUP}/{name}": sig.units for name, sig in comp.SIGNALS.items()}}

@@ -1,0 +1,240 @@
+"""Components of the closed loop: what a module must define to be one, and how a config names one.
+
+A component is one Python module (plus its config YAML) for one role of the loop. A control law
+(role ``law``) defines:
+
+- ``ROLE = "law"``;
+- ``Config``: a dataclass, the schema of its config group entry (fields without a default are
+  mandatory; ``name`` and ``component`` are added when it has none);
+- ``PARAMS``, ``STATE``, ``WORK``: :class:`~dpexp.numerics.layout.Layout` s of its parameter vector,
+  its own integrated state and its scratch vector;
+- ``SIGNALS``: the logged signals, name -> :class:`Signal` (a field of WORK or of STATE, with units);
+- ``pack(cfg, ship) -> (params, x0)`` or ``(params, x0, tails)``: its parameter vector and initial
+  state from its validated config and the :class:`Ship` (SI); ``tails`` gives the sizes of the tail
+  fields of its layouts, ``{"PARAMS": {...}, "STATE": {...}, "WORK": {...}}``;
+- ``law(p, x, dx, w, eta, nu, c, s, eta_d, tau)``: the law. ``p`` = params, ``x`` its state,
+  ``dx`` its state derivative (to fill), ``w`` its WORK vector, ``eta`` and ``nu`` the position
+  and velocity it sees (m, m, rad; m/s, m/s, rad/s), ``c``, ``s`` = cos, sin of eta[2], ``eta_d`` the
+  set-point; it writes the commanded force into ``tau`` (N, N, N m). Compiled with ``numba.njit``, or a
+  plain numpy function (the prototyping path: the loop calls it through numba's object mode);
+- optionally ``twin``: a plain numpy function of the same signature, the oracle of the compiled law
+  (dpexp.core.reference uses it; by default the law's own Python source, uncompiled),
+  ``resolve(cfg) -> cfg`` (the config as simulated, e.g. scale factors applied), ``RANGES`` (field ->
+  (low, high, unit)),
+  ``absent(cfg) -> set`` (signals a config does not produce) and ``metrics(x, tails) -> dict`` (metrics
+  of its final state ``x``; ``tails`` as ``pack`` gave them).
+
+:func:`load_component` imports such a module from a dotted name (``dpexp.control.nn``) or from the path
+of a ``.py`` file (a user's own law, in their own folder), and checks the contract.
+This module imports numpy only (and numba's dispatcher type): the config layer uses it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import importlib
+import importlib.util
+import inspect
+import re
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from types import ModuleType
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from dpexp.numerics.layout import Layout
+
+ROLES = {"law": ("law",)}  # role -> the function(s) its module must define
+LAW_ARGS = ("p", "x", "dx", "w", "eta", "nu", "c", "s", "eta_d", "tau")
+
+
+class ComponentError(ValueError):
+    """A module that is not a usable component; ``str(err)`` is one line."""
+
+
+class Signal(NamedTuple):
+    """A logged signal of a component: a field (``field``, by default the signal's own name) of its WORK
+    vector (``of="work"``: a time series), of its STATE (``"state"``: a time series) or of its PARAMS
+    (``"params"``: written once), its units, and its shape per sample (``(3, -1)``: three rows; ``()``:
+    as the field, a scalar for a field of one)."""
+
+    units: str
+    of: str = "work"
+    shape: tuple = ()
+    field: str = ""
+
+
+class Ship(NamedTuple):
+    """What a component may know of the ship at packing time (SI): M, D (3x3) and the step dt (s)."""
+
+    M: np.ndarray
+    D: np.ndarray
+    dt: float
+
+
+@dataclasses.dataclass(frozen=True)
+class Component:
+    """A loaded component module and what the loop needs of it."""
+
+    module: ModuleType
+    role: str
+    spec: str  # as the config names it
+    schema: type  # its Config dataclass (with ``name`` and ``component``)
+    kernel: Callable  # the law (compiled, or plain numpy: ``prototype``)
+    twin: Callable  # the numpy twin (the kernel itself for a plain law)
+    prototype: bool
+    digest: str  # sha256 of the module's source file
+    home: str  # module name of the compiled kernel (the wiring's import)
+
+    def __getattr__(self, name: str) -> Any:  # PARAMS, STATE, WORK, SIGNALS, pack, resolve, ...
+        return getattr(self.module, name)
+
+    @property
+    def source(self) -> Path:
+        return Path(self.module.__file__)
+
+    def resolve(self, cfg: Any) -> Any:
+        fn = getattr(self.module, "resolve", None)
+        return fn(cfg) if fn is not None else cfg
+
+    def absent(self, cfg: Any) -> set:
+        fn = getattr(self.module, "absent", None)
+        return set(fn(cfg)) if fn is not None else set()
+
+    def metrics(self, x: np.ndarray, tails: dict) -> dict[str, float]:
+        fn = getattr(self.module, "metrics", None)
+        return dict(fn(x, tails)) if fn is not None else {}
+
+
+_LOADED: dict[tuple[str, str], Component] = {}
+
+
+def load_component(spec: str, role: str = "law", field: str = "controller.component") -> Component:
+    """The component named by ``spec``: a dotted module name, or the path of a ``.py`` file (relative
+    to the working directory); cached per module source.
+
+    Raises
+    ------
+    ComponentError
+        One line naming ``field``: the module cannot be found or imported, or breaks the contract.
+    """
+    module, digest = _import(spec, field)
+    key = (module.__name__, digest)
+    if key not in _LOADED:
+        _LOADED[key] = _check(module, spec, role, digest, field)
+    return _LOADED[key]
+
+
+def _import(spec: str, field: str) -> tuple[ModuleType, str]:
+    if not isinstance(spec, str) or not spec.strip():
+        raise ComponentError(f"{field}: {spec!r} is not allowed; allowed: a module name such as "
+                             "dpexp.control.nn or the path of a .py file")
+    if spec.endswith(".py"):
+        return _import_file(Path(spec).expanduser(), field)
+    if not re.fullmatch(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)*", spec):
+        raise ComponentError(f"{field}: {spec!r} is not a module name; allowed: a dotted module name or "
+                             "the path of a .py file")
+    try:
+        module = importlib.import_module(spec)
+    except ImportError as err:
+        raise ComponentError(f"{field}: cannot import {spec} ({err}); allowed: an importable module "
+                             "or the path of a .py file") from None
+    except Exception as err:  # noqa: BLE001 - a user module's own error, in one line
+        raise ComponentError(f"{field}: importing {spec} failed: {type(err).__name__}: {err}") from None
+    return module, _digest(Path(module.__file__))
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _import_file(path: Path, field: str) -> tuple[ModuleType, str]:
+    """A user's module by path, as ``dpexp_user_<stem>_<sha12>`` (one name per version of the file, so
+    numba's cache and the generated wiring never mix two versions)."""
+    path = path.resolve()
+    try:
+        digest = _digest(path)
+    except OSError as err:
+        raise ComponentError(f"{field}: {path}: cannot be read ({err.strerror or err})") from None
+    stem = re.sub(r"\W", "_", path.stem)
+    name = f"dpexp_user_{stem}_{digest[:12]}"
+    if name in sys.modules:
+        return sys.modules[name], digest
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # before exec: numba and the wiring import it by this name
+    try:
+        spec.loader.exec_module(module)
+    except Exception as err:  # noqa: BLE001 - a user module's own error, in one line
+        del sys.modules[name]
+        line = getattr(err, "lineno", None) or _lineno(err, path)
+        raise ComponentError(f"{field}: {path}{f':{line}' if line else ''}: {type(err).__name__}: "
+                             f"{str(err).splitlines()[0] if str(err) else ''}") from None
+    return module, digest
+
+
+def _lineno(err: BaseException, path: Path) -> int | None:
+    tb = err.__traceback__
+    line = None
+    while tb is not None:
+        if Path(tb.tb_frame.f_code.co_filename) == path:
+            line = tb.tb_lineno
+        tb = tb.tb_next
+    return line
+
+
+def _check(module: ModuleType, spec: str, role: str, digest: str, field: str) -> Component:
+    """The contract of the module docstring, each breach as one line."""
+    where = f"{field}: {spec}"
+    if getattr(module, "ROLE", None) != role:
+        raise ComponentError(f"{where}: ROLE is {getattr(module, 'ROLE', None)!r}; allowed: ROLE = {role!r}")
+    for name in ("PARAMS", "STATE", "WORK"):
+        if not isinstance(getattr(module, name, None), Layout):
+            raise ComponentError(f"{where}: {name} must be a dpexp.numerics.Layout")
+    schema = getattr(module, "Config", None)
+    if not (isinstance(schema, type) and dataclasses.is_dataclass(schema)):
+        raise ComponentError(f"{where}: Config must be a dataclass (the schema of its config)")
+    _check_signals(module, where)
+    if not callable(getattr(module, "pack", None)):
+        raise ComponentError(f"{where}: pack(cfg, ship) -> (params, x0) is missing")
+    kernel = getattr(module, "law", None)
+    if kernel is None or not callable(kernel):
+        raise ComponentError(f"{where}: law{LAW_ARGS} is missing".replace("'", ""))
+    py = getattr(kernel, "py_func", kernel)
+    args = tuple(inspect.signature(py).parameters)
+    if len(args) != len(LAW_ARGS):
+        raise ComponentError(f"{where}: law takes {len(args)} arguments; allowed: "
+                             f"law({', '.join(LAW_ARGS)})")
+    prototype = not hasattr(kernel, "py_func")
+    twin = getattr(module, "twin", None) or py  # by default the law's own Python source
+    return Component(module, role, spec, _with_names(schema), kernel, twin, prototype, digest,
+                     module.__name__ if prototype else py.__module__)
+
+
+def _check_signals(module: ModuleType, where: str) -> None:
+    signals = getattr(module, "SIGNALS", None)
+    if not isinstance(signals, dict):
+        raise ComponentError(f"{where}: SIGNALS must be a dict of name -> dpexp.numerics.Signal")
+    layouts = {"work": module.WORK, "state": module.STATE, "params": module.PARAMS}
+    for name, sig in signals.items():
+        layout = layouts.get(getattr(sig, "of", None))
+        if not isinstance(sig, Signal) or layout is None or (sig.field or name) not in layout.names:
+            raise ComponentError(f"{where}: SIGNALS[{name!r}] must be a Signal of a field of WORK, STATE or "
+                                 "PARAMS")
+
+
+_NAMED: dict[type, type] = {}
+
+
+def _with_names(schema: type) -> type:
+    """``schema`` with the fields ``name`` and ``component`` (each config group entry has both)."""
+    have = {f.name for f in dataclasses.fields(schema)}
+    if {"name", "component"} <= have:
+        return schema
+    if schema not in _NAMED:
+        extra = [(n, str, dataclasses.field(default="")) for n in ("name", "component") if n not in have]
+        _NAMED[schema] = dataclasses.make_dataclass(schema.__name__, extra, bases=(schema,))
+    return _NAMED[schema]
