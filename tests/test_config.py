@@ -121,7 +121,7 @@ def _numeric_fields(schema: type, prefix: str):
 
 
 def test_every_numeric_field_has_a_documented_range():
-    from dpexp.config.laws import CONTROLLERS
+    from dpexp.config.components import CONTROLLERS
     from dpexp.config.schema import GROUPS, RANGES
     from dpexp.numerics.component import load_component
 

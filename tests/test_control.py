@@ -5,7 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dpexp.apps.api import compose
-from dpexp.config.laws import packed
+from dpexp.config.components import packed
 from dpexp.config.validation import validate
 from dpexp.control import nn
 from dpexp.control.proposed import NNLaw, backstep, update

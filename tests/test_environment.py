@@ -57,7 +57,7 @@ def test_compiled_wind_equals_the_numpy_model(supply, psi, u, v, direction, spee
     x = np.zeros(prob.x0.shape)
     STATE.put(x, "eta", [0.0, 0.0, psi])
     STATE.put(x, "nu", [u, v, 0.0])
-    w = SCRATCH.zeros()
+    w = SCRATCH.zeros(loads=0)
     environment_loads(pp, x, np.cos(psi), np.sin(psi), np.zeros(3), w)
     ref = wind_force(STATE.get(x, "nu"), psi, speed, beta, BLENDERMANN[areas.vessel_type], areas.AF,
                      areas.AL, areas.sL, areas.Loa)
@@ -118,7 +118,7 @@ def test_compiled_crossflow_equals_the_numpy_model(u, v, r, psi):
     x = np.zeros(prob.x0.shape)
     STATE.put(x, "eta", [0.0, 0.0, psi])
     STATE.put(x, "nu", [u, v, r])
-    w = SCRATCH.zeros()
+    w = SCRATCH.zeros(loads=0)
     environment_loads(prob.plant.pp, x, np.cos(psi), np.sin(psi), np.zeros(3), w)
     nu_r = relative_velocity(STATE.get(x, "nu"), psi, PLANT.get(prob.plant.pp, "v_c"))
     ref = crossflow_drag(nu_r, cfg.ship.Lpp, cfg.ship.B, cfg.ship.T, cfg.ship.crossflow_cd)

@@ -23,11 +23,11 @@ ROOT = Path(__file__).resolve().parent.parent
 SECTION = "## Your own control law"
 
 
-def readme_blocks() -> tuple[dict[str, str], str]:
-    """The files (``# file: PATH`` blocks) and the ``# run`` commands of the README's law section."""
+def readme_blocks(title: str = SECTION) -> tuple[dict[str, str], str]:
+    """The files (``# file: PATH`` blocks) and the ``# run`` commands of the README's section ``title``."""
     text = (ROOT / "README.md").read_text()
-    start = text.index(SECTION)
-    end = text.find("\n## ", start + len(SECTION))
+    start = text.index(title)
+    end = text.find("\n## ", start + len(title))
     section = text[start:end if end > 0 else None]
     files, run = {}, None
     for body in re.findall(r"```[a-z]*\n(.*?)```", section, flags=re.S):

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig
 
-from dpexp.config.laws import law_of
+from dpexp.config.components import law_of
 from dpexp.config.schema import Config
 from dpexp.config.validation import validate
 from dpexp.core import engine as eng

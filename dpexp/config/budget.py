@@ -16,7 +16,7 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
-from dpexp.config.laws import law_sizes
+from dpexp.config.components import log_columns
 from dpexp.config.schema import Config
 from dpexp.config.validation import ConfigError
 from dpexp.numerics.layout import LOG
@@ -47,8 +47,7 @@ def log_bytes(cfg: Config) -> tuple[int, float]:
     sim = cfg.sim
     steps = sim.duration / sim.dt
     rows = int(min(steps / round(sim.log_dt / sim.dt), 2.0**62)) + 1
-    work, state = law_sizes(cfg)
-    return rows, float(rows) * (LOG_COLUMNS + work + state + 1) * 8  # + 1: the time
+    return rows, float(rows) * (LOG_COLUMNS + log_columns(cfg) + 1) * 8  # + 1: the time
 
 
 def streams(cfg: Config) -> bool:

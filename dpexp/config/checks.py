@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from dpexp.config.laws import CONTROLLERS, law_of, packed
+from dpexp.config.components import CONTROLLERS, law_of, load_of, packed, packed_loads
 from dpexp.config.schema import (
     CHOICES,
     LENGTHS,
@@ -42,7 +42,7 @@ def check_values(cfg: Config) -> None:
         if value not in allowed:
             raise ConfigError(f"{key}: {show(value)} is not allowed; allowed: {', '.join(allowed)}")
     for f in dataclasses.fields(cfg):
-        if f.name not in ("grid", "controller"):
+        if f.name not in ("grid", "controller", "loads"):
             check_ranges(getattr(cfg, f.name), f.name)
     _check_ship(cfg.ship)
     _check_sim(cfg.sim)
@@ -78,22 +78,29 @@ def check_ranges(node: Any, path: str) -> None:
 
 def _check_law(cfg: Config) -> None:
     """The law's numbers (a built-in law's against RANGES; a law of a user's own finite and inside its
-    module's RANGES), then its packed vectors against its layouts (dpexp.config.laws.packed)."""
+    module's RANGES), then its packed vectors against its layouts (dpexp.config.components.packed)."""
     comp = law_of(cfg.controller)
     if comp.spec in CONTROLLERS.values():
         check_ranges(cfg.controller, "controller")
     else:
-        ranges = getattr(comp.module, "RANGES", {})
-        for f in dataclasses.fields(cfg.controller):
-            value = getattr(cfg.controller, f.name)
-            for i, v in enumerate(value if isinstance(value, list) else [value]):
-                key = f"controller.{f.name}" + (f"[{i}]" if isinstance(value, list) else "")
-                if isinstance(v, (int, float)) and not isinstance(v, bool):
-                    _user_range(v, key, ranges.get(f.name))
+        _user_numbers(cfg.controller, "controller", getattr(comp.module, "RANGES", {}))
+    for name, entry in cfg.loads.items():
+        _user_numbers(entry, f"loads.{name}", getattr(load_of(name, entry).module, "RANGES", {}))
     try:
         packed(cfg.controller, cfg.ship.M, cfg.ship.D, cfg.sim.dt)
+        packed_loads(cfg)
     except ComponentError as err:
         raise ConfigError(str(err)) from None
+
+
+def _user_numbers(entry: Any, path: str, ranges: dict) -> None:
+    """Every number of a user component's config entry finite and inside its module's RANGES."""
+    for f in dataclasses.fields(entry):
+        value = getattr(entry, f.name)
+        for i, v in enumerate(value if isinstance(value, list) else [value]):
+            key = f"{path}.{f.name}" + (f"[{i}]" if isinstance(value, list) else "")
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                _user_range(v, key, ranges.get(f.name))
 
 
 def _user_range(value: float, key: str, rng: tuple | None) -> None:

@@ -148,11 +148,12 @@ class Config:
     ship: ShipConfig
     sea: SeaConfig
     sensors: SensorsConfig
-    controller: Any  # the schema of the law's component (dpexp.config.laws), e.g. ProposedConfig
+    controller: Any  # the schema of the law's component (dpexp.config.components), e.g. ProposedConfig
     sim: SimConfig
     paths: PathsConfig
     store: StoreConfig
     grid: Optional[GridConfig] = None  # noqa: UP045
+    loads: dict[str, Any] = field(default_factory=dict)  # extra loads: name -> its component's schema
 
 
 GROUPS: dict[str, type] = {

@@ -17,7 +17,7 @@ from typing import Any, Union, get_args, get_origin, get_type_hints
 from omegaconf import MISSING, DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from dpexp.config.laws import CONTROLLERS, law_spec
+from dpexp.config.components import CONTROLLERS, law_spec
 from dpexp.config.schema import GROUPS, OPTIONAL_GROUPS, RANGES, Config, Range
 from dpexp.numerics.component import ComponentError, load_component
 
@@ -188,7 +188,7 @@ def validate(cfg: DictConfig | dict) -> Config:
     from dpexp.config.checks import check_values
 
     cfg = _plain(cfg)
-    allowed = [*GROUPS, "controller", *OPTIONAL_GROUPS]
+    allowed = [*GROUPS, "controller", *OPTIONAL_GROUPS, "loads"]
     for key in cfg:
         if key not in allowed:
             raise ConfigError(f"{key}: unknown key; allowed: {', '.join(allowed)}")
@@ -198,6 +198,7 @@ def validate(cfg: DictConfig | dict) -> Config:
             raise ConfigError(f"{group}: missing config group")
         parts[group] = _build(cfg[group], schema, group)
     parts["controller"] = _build_law(cfg.get("controller"))
+    parts["loads"] = _build_loads(cfg.get("loads"))
     for group, schema in OPTIONAL_GROUPS.items():
         if cfg.get(group) is not None:
             parts[group] = _build(cfg[group], schema, group)
@@ -207,7 +208,7 @@ def validate(cfg: DictConfig | dict) -> Config:
 
 
 def _build_law(ctl: Any) -> Any:
-    """The controller entry as the schema of its law's component (dpexp.config.laws), or ConfigError."""
+    """The controller entry as the schema of its law's component (dpexp.config.components), or ConfigError."""
     if not isinstance(ctl, dict):
         raise ConfigError(f"controller: expected a mapping with keys name, component and the law's own, "
                           f"got {show(ctl)}")
@@ -218,6 +219,33 @@ def _build_law(ctl: Any) -> Any:
     except ComponentError as err:
         raise ConfigError(str(err)) from None
     return _build(ctl, comp.schema, "controller")
+
+
+BUILT_IN_PARTS = ("bias", "drift", "wind", "current", "crossflow")  # the d parts of dpexp.physics.loads
+
+
+def _build_loads(loads: Any) -> dict[str, Any]:
+    """The extra loads, name -> the schema of its component (dpexp.config.components), or ConfigError."""
+    if loads is None:
+        return {}
+    if not isinstance(loads, dict):
+        raise ConfigError(f"loads: expected a mapping of load names to entries, got {show(loads)}")
+    out = {}
+    for name, entry in loads.items():
+        if not (isinstance(name, str) and re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name)) \
+                or name in BUILT_IN_PARTS:
+            raise ConfigError(f"loads.{name}: not allowed as a load name; allowed: a Python identifier other "
+                              f"than {', '.join(BUILT_IN_PARTS)}")
+        if not isinstance(entry, dict) or not isinstance(entry.get("component"), str):
+            raise ConfigError(f"loads.{name}.component: missing; allowed: the path of a .py file or a module "
+                              "name (README, 'Your own control law': the same contract, ROLE = 'load')")
+        try:
+            comp = load_component(_text(entry["component"], f"loads.{name}.component"), "load",
+                                  f"loads.{name}.component")
+        except ComponentError as err:
+            raise ConfigError(str(err)) from None
+        out[name] = _build({"name": name, **entry}, comp.schema, f"loads.{name}")
+    return out
 
 
 def allowed_keys(path: str, controller: str = "proposed") -> list[str]:

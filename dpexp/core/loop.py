@@ -28,6 +28,7 @@ from dpexp.numerics.jitcache import key_caches
 from dpexp.numerics.layout import (
     ACC,
     HEADING,
+    LOAD_INDEX,
     LOG,
     MEMORY_PAIR,
     PLANT,
@@ -44,7 +45,7 @@ from dpexp.physics.loads import environment_loads
 LAW_HOME = law.__module__  # where the law imported above lives (dpexp.core.wiring replaces that import)
 # Named offsets (compile-time constants) of the layouts the loop reads (dpexp.numerics.layout).
 P_MINV, P_D, P_VC, P_TINV, P_E = PLANT.offsets("Minv", "D", "v_c", "Tb_inv", "E_b")
-W_TAU, W_D, W_F = SCRATCH.offsets("tau", "d", "force")
+W_TAU, W_D, W_F, W_NUC, W_LOADS = SCRATCH.offsets("tau", "d", "force", "nu_c", "loads")
 W_BIAS, W_DRIFT, W_WIND, W_CUR, W_XFLOW = SCRATCH.offsets("bias", "drift", "wind", "current", "crossflow")
 X_ETA, X_NU, X_B, X_LAW = STATE.offsets("eta", "nu", "b", "law")
 A_ABS, A_ABS_OUT, A_ENERGY, A_T_OUT = ACC.offsets("abs_error", "abs_error_out", "energy", "t_out")
@@ -56,24 +57,26 @@ L_WF = LOG.offset("eta_wf")
 # Rows of the per-run workspace (dpexp.core.engine.workspace; layout WORK): the RK4 slopes and stage, the
 # scratch w, the law's work vector, the held short vectors, the wave sums, the filter's next state, the
 # wave scalars (dpexp.physics.kernels_waves), the held eta_c's and the step's HEADING.
-R_K1, R_K2, R_K3, R_K4, R_XS, R_W, R_LW = WORK.offsets("k1", "k2", "k3", "k4", "stage", "scratch", "law_work")
+R_K1, R_K2, R_K3, R_K4, R_XS = WORK.offsets("k1", "k2", "k3", "k4", "stage")
+R_W, R_LW, R_DW = WORK.offsets("scratch", "law_work", "load_work")
 R_ETAC, R_MEAS, R_WF, R_DRIFT, R_WB = WORK.offsets("eta_c", "meas", "eta_wf", "drift", "w_b")
 R_CS, R_WOUT, R_FNEW = WORK.offsets("heading_c", "wave_sums", "filter_new")
 R_SC, R_CS0 = WORK.offsets("wave_sc", "heading0")
 H_COS, H_SIN, H_PSI = HEADING.offsets("cos", "sin", "psi")
 M_I, M_J, M_OFF, M_ORDER, M_AOFF = MEMORY_PAIR.offsets("i", "j", "offset", "order", "a_offset")
+I_P0, I_P1, I_X0, I_X1, I_W0, I_W1 = LOAD_INDEX.offsets("p0", "p1", "x0", "x1", "w0", "w1")
 WAVE_SUMS_SIZE, WAVE_SC_SIZE, HEADING_SIZE = WAVE_SUMS.size(), WAVE_SC.size(), HEADING.size()
-SCRATCH_SIZE = SCRATCH.size()
 STATUS_OK, STATUS_DIVERGED = 0, 1
 
 
 @njit(cache=True, inline="always")
-def _rhs(x, dx, lv, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0):
+def _rhs(x, dx, lv, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0, ld):
     """Closed-loop x_dot into ``dx``.
 
     ``w`` is scratch (layout SCRATCH): after the call it holds tau and the load parts. ``x``, ``dx``:
     layout STATE; ``lv`` = (x's law state, dx's law state, x's nu, tau in w, the law's work vector):
-    views made once per block. ``cs_c`` holds cos, sin of the held eta_c[2] (sampled sensors; layout
+    views made once per block; ``ld`` = (the extra loads' parameters, index (rows LOAD_INDEX), work
+    vector). ``cs_c`` holds cos, sin of the held eta_c[2] (sampled sensors; layout
     HEADING); without them the law sees x itself. ``cs0`` = cos, sin of psi at the step's start and that
     psi (:func:`_cos_sin`).
     """
@@ -87,6 +90,7 @@ def _rhs(x, dx, lv, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0)
         cc, sc = c, s
     law(lp, x_law, dx_law, law_work, eta_c, nu, cc, sc, eta_d, tau)
     environment_loads(pp, x, c, s, drift, w)
+    # @component loads (dpexp.core.wiring calls the extra loads here, after the built-in ones)
     dx[X_ETA] = c * u - s * v
     dx[X_ETA + 1] = s * u + c * v
     dx[X_ETA + 2] = r
@@ -164,7 +168,7 @@ def _stage(x, k, h, out):
 
 @njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
 def run_block(k0, k1, n_steps, log_every, row0, dt, x, xf, acc, noise_s, noise_b, log, log_state, work,
-              wstate, wphase, plant, sens, lp, wlog, eta_d, band, max_pos, max_vel):
+              wstate, wphase, plant, sens, lp, wlog, loads, eta_d, band, max_pos, max_vel):
     """Advance steps k0..k1-1 (and log t_{n_steps} when k1 == n_steps); returns (status, steps done).
 
     Sample k // log_every goes to row k // log_every - ``row0`` of ``log``/``log_state``: the whole run's
@@ -174,19 +178,22 @@ def run_block(k0, k1, n_steps, log_every, row0, dt, x, xf, acc, noise_s, noise_b
     ``work`` (rows WORK) and ``wstate``, ``wphase`` (the wave state: rows WAVE_ROWS, PHASORS) are updated
     in place; noise rows are the block's standard normal draws; ``log`` (columns LOG, its tail the law's
     work entries ``wlog``) and ``log_state`` (the law's state, whose width gives its size) are the run's
-    preallocated logs; ``lp`` is the law's parameter vector. Every array is the caller's, so the loop
-    works on borrowed views (dpexp.numerics.borrow).
+    preallocated logs; ``lp`` is the law's parameter vector; ``loads`` = (parameters, index (rows
+    LOAD_INDEX), logged work entries) of the extra loads (empty without). Every array is the caller's,
+    so the loop works on borrowed views (dpexp.numerics.borrow).
     """
     x, xf, acc, noise_s, noise_b = borrow(x), borrow(xf), borrow(acc), borrow(noise_s), borrow(noise_b)
     log, log_state, v, ws, wz = borrow(log), borrow(log_state), borrow(work), borrow(wstate), borrow(wphase)
     lp, wlog, eta_d, band = borrow(lp), borrow(wlog), borrow(eta_d), borrow(band)
+    ld = (borrow(loads[0]), borrow(loads[1]), v[R_DW])
+    dlog = borrow(loads[2])
     pp = borrow(plant.pp)
     fm = (borrow(plant.fm_idx), borrow(plant.fm_A), borrow(plant.fm_B), borrow(plant.fm_C))
     wv = (borrow(plant.w_tab), borrow(plant.w_pos), borrow(plant.w_amp))
     filt = (borrow(sens.Ad), borrow(sens.Bd), borrow(sens.Cd), borrow(sens.Dd), borrow(sens.noise_std))
     n, n_law, sampled = x.shape[0], log_state.shape[1], sens.sampled
     k1_, k2_, k3_, k4_, xs = v[R_K1, :n], v[R_K2, :n], v[R_K3, :n], v[R_K4, :n], v[R_XS, :n]
-    w, eta_c, cs_c = v[R_W, :SCRATCH_SIZE], v[R_ETAC, :3], v[R_CS, :HEADING_SIZE]
+    w, eta_c, cs_c = v[R_W], v[R_ETAC, :3], v[R_CS, :HEADING_SIZE]
     w_b, drift, lw = v[R_WB, :3], v[R_DRIFT, :3], v[R_LW]
     sc, empty, cs0 = v[R_SC, :WAVE_SC_SIZE], v[R_SC, :0], v[R_CS0, :HEADING_SIZE]
     law_end, tau = X_LAW + n_law, w[W_TAU:W_TAU + 3]
@@ -203,18 +210,18 @@ def run_block(k0, k1, n_steps, log_every, row0, dt, x, xf, acc, noise_s, noise_b
                noise_s, noise_b, sq)
         logging = k % log_every == 0
         row = log[k // log_every - row0] if logging else empty
-        _rhs(x, k1_, lv1, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0)
+        _rhs(x, k1_, lv1, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0, ld)
         if logging:
-            _log_state(row, log_state[k // log_every - row0], x, v, w, lw, wlog)
+            _log_state(row, log_state[k // log_every - row0], x, v, w, lw, wlog, ld, dlog)
         if k == n_steps:
             break
         _accumulate(acc, x, w, eta_d, band, k * dt, dt)
         _stage(x, k1_, 0.5 * dt, xs)
-        _rhs(xs, k2_, lv2, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0)
+        _rhs(xs, k2_, lv2, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0, ld)
         _stage(x, k2_, 0.5 * dt, xs)
-        _rhs(xs, k3_, lv3, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0)
+        _rhs(xs, k3_, lv3, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0, ld)
         _stage(x, k3_, dt, xs)
-        _rhs(xs, k4_, lv4, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0)
+        _rhs(xs, k4_, lv4, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0, ld)
         for i in range(n):
             x[i] += dt / 6.0 * (k1_[i] + 2.0 * k2_[i] + 2.0 * k3_[i] + k4_[i])
         if not _healthy(x, max_pos, max_vel):
@@ -244,9 +251,10 @@ def _sense(j, x, v, ws, wz, sc, wv, dh, newman, filt, xf, wave_on, sampled, nois
 
 
 @njit(cache=True, inline="always")
-def _log_state(row, state_row, x, v, w, lw, wlog):
+def _log_state(row, state_row, x, v, w, lw, wlog, ld, dlog):
     """One log sample: the state, the measurement, what the law saw, tau and the loads (``w`` as the
-    first RK4 stage left it), the law's logged work entries (indices ``wlog``) and its state."""
+    first RK4 stage left it), the law's logged work entries (indices ``wlog``), the extra loads' forces
+    and logged work entries (``dlog``; ``ld`` as in :func:`_rhs`), and the law's state."""
     for i in range(3):
         row[L_ETA + i] = x[X_ETA + i]
         row[L_NU + i] = x[X_NU + i]
@@ -261,8 +269,14 @@ def _log_state(row, state_row, x, v, w, lw, wlog):
         row[L_WIND + i] = w[W_WIND + i]
         row[L_CUR + i] = w[W_CUR + i]
         row[L_XFLOW + i] = w[W_XFLOW + i]
-    for i in range(wlog.shape[0]):
+    n = wlog.shape[0]
+    for i in range(n):
         row[L_LAW + i] = lw[wlog[i]]
+    for i in range(3 * ld[1].shape[0]):
+        row[L_LAW + n + i] = w[W_LOADS + i]
+    n += 3 * ld[1].shape[0]
+    for i in range(dlog.shape[0]):
+        row[L_LAW + n + i] = ld[2][dlog[i]]
     for i in range(state_row.shape[0]):
         state_row[i] = x[X_LAW + i]
 
@@ -296,8 +310,12 @@ def _healthy(x, max_pos, max_vel):
             and abs(x[X_NU]) <= max_vel and abs(x[X_NU + 1]) <= max_vel and abs(x[X_NU + 2]) <= max_vel)
 
 
+EXTRA_MODULES: tuple = ()  # the extra loads' modules (dpexp.core.wiring): none in this module
+# @component definitions (dpexp.core.wiring defines the extra loads' calls here)
+
+
 # run_block inlines kernels from other files and every kernel reads dpexp.numerics.layout: the numba cache of
 # each compiled function here is keyed on all these sources (dpexp.numerics.jitcache).
 KERNEL_MODULES = (sys.modules[__name__], sys.modules[LAW_HOME], loads, kernels_waves, angles, borrow_module,
-                  layout_module)
+                  layout_module, *EXTRA_MODULES)
 CACHE_KEYED = key_caches(sys.modules[__name__], KERNEL_MODULES)

@@ -12,10 +12,9 @@ from typing import NamedTuple
 import numpy as np
 from scipy import signal
 
-from dpexp.config.laws import packed
 from dpexp.config.schema import Config
+from dpexp.core.parts import Law, Loads, law_problem, loads_problem
 from dpexp.core.wiring import loop_for
-from dpexp.numerics.component import Component
 from dpexp.numerics.layout import LOG, MEMORY_PAIR, PLANT, STATE, WAVE_TABLE
 from dpexp.physics.bias import noise_gain
 from dpexp.physics.current import current_velocity
@@ -55,21 +54,6 @@ class Sensors(NamedTuple):
     Dd: np.ndarray  # (3,)
 
 
-class Law(NamedTuple):
-    """The run's law: its component, parameter vector, initial state, tail sizes (PARAMS, STATE, WORK),
-    work size, the SIGNALS this config produces, the work entries logged (indices, in SIGNALS order)
-    and its loop module."""
-
-    component: Component
-    params: np.ndarray
-    x0: np.ndarray
-    tails: dict
-    work_size: int
-    present: tuple
-    wlog: np.ndarray
-    loop: object  # the module whose run_block calls this law (dpexp.core.wiring.loop_for)
-
-
 @dataclass(frozen=True)
 class Problem:
     """Everything one run needs, in SI."""
@@ -77,6 +61,8 @@ class Problem:
     plant: Plant
     sens: Sensors
     law: Law
+    loads: Loads
+    loop: object  # the module whose run_block calls this law and these loads (dpexp.core.wiring.loop_for)
     x0: np.ndarray
     xf0: np.ndarray
     eta_d: np.ndarray
@@ -92,8 +78,9 @@ class Problem:
 
     @property
     def log_size(self) -> int:
-        """Columns of the engine's log: LOG's fixed fields and the law's logged work entries."""
-        return LOG.size(law=self.law.wlog.shape[0])
+        """Columns of the engine's log: LOG's fixed fields, the law's logged work entries, the extra loads'
+        forces and logged work entries."""
+        return LOG.size(law=self.law.wlog.shape[0], loads=3 * len(self.loads.names) + self.loads.wlog.size)
 
 
 def filter_chain(lowpass_T: float, notch: bool, num: list[float], den: list[float], dt: float):
@@ -135,18 +122,6 @@ def _sensors(cfg: Config, waves_on: bool) -> tuple[Sensors, np.ndarray]:
     sens = Sensors(sampled, float(wave_on), std, np.repeat(Ad[None], 3, 0), np.repeat(Bd[None], 3, 0),
                    np.repeat(Cd[None], 3, 0), np.full(3, Dd))
     return sens, np.ascontiguousarray(xf0)
-
-
-def law_problem(cfg: Config) -> Law:
-    """The law of a validated config packed for the loop (dpexp.config.laws.packed: its component's
-    ``pack``, sizes checked), the work entries it logs and the loop module that calls it."""
-    comp, params, x0, tails = packed(cfg.controller, cfg.ship.M, cfg.ship.D, cfg.sim.dt)
-    work, wtail = comp.WORK, tails.get("WORK", {})
-    present = tuple(name for name in comp.SIGNALS if name not in comp.absent(cfg.controller))
-    logged = [np.arange(work.size(**wtail))[work.slice(comp.SIGNALS[name].field or name, **wtail)]
-              for name in present if comp.SIGNALS[name].of == "work"]
-    wlog = np.concatenate(logged).astype(np.int64) if logged else np.zeros(0, np.int64)
-    return Law(comp, params, x0, tails, work.size(**wtail), present, wlog, loop_for(comp))
 
 
 def plant_vector(cfg: Config) -> np.ndarray:
@@ -234,18 +209,21 @@ def build_problem(cfg: Config, field=None, wave_model: str = "none", memory=None
     """The numeric problem of a validated config; ``field`` is the run's wave field (or None),
     ``memory`` its fluid-memory fit (a dpexp.physics.hydro.FluidMemory, or None).
 
-    State x: layout dpexp.numerics.layout.STATE (eta, nu, b, the law's state, fluid-memory states).
+    State x: layout dpexp.numerics.layout.STATE (eta, nu, b, the law's state, fluid-memory states, the
+    extra loads' states).
     """
     sim = cfg.sim
     deg = np.array([1.0, 1.0, np.pi / 180])
-    law = law_problem(cfg)
+    law, loads = law_problem(cfg), loads_problem(cfg)
     plant = _plant(cfg, field, memory)
-    tail = {"law": law.x0.shape[0], "memory": len(plant.fm_B)}
-    x0 = STATE.pack({"eta": np.array(sim.eta0) * deg, "nu": np.array(sim.nu0) * deg, "law": law.x0}, **tail)
+    tail = {"law": law.x0.shape[0], "memory": len(plant.fm_B), "loads": loads.x0.shape[0]}
+    x0 = STATE.pack({"eta": np.array(sim.eta0) * deg, "nu": np.array(sim.nu0) * deg, "law": law.x0,
+                     "loads": loads.x0}, **tail)
     if cfg.sea.bias.enabled:
         STATE.put(x0, "b", np.array(cfg.sea.bias.b0) * 1e3, **tail)
     sens, xf0 = _sensors(cfg, field is not None)
     n_steps = int(round(sim.duration / sim.dt))
-    return Problem(plant, sens, law, x0, xf0, np.array(sim.eta_d) * deg, np.array(sim.settle_band) * deg,
+    return Problem(plant, sens, law, loads, loop_for(law.component, loads.components), x0, xf0,
+                   np.array(sim.eta_d) * deg, np.array(sim.settle_band) * deg,
                    sim.dt, n_steps, int(round(sim.log_dt / sim.dt)), sim.max_position, sim.max_velocity,
                    sim.seed, field, wave_model)

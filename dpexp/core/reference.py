@@ -17,9 +17,10 @@ import numpy as np
 
 from dpexp.config.schema import Config
 from dpexp.core import engine as eng
-from dpexp.core.problem import Law, filter_chain
+from dpexp.core.parts import Law, Loads
+from dpexp.core.problem import filter_chain
 from dpexp.core.signals import named
-from dpexp.numerics.layout import ACC, LOG, STATE
+from dpexp.numerics.layout import ACC, LOAD_INDEX, LOG, STATE
 from dpexp.physics.bias import bias_rhs, noise_gain
 from dpexp.physics.current import crossflow_drag, current_velocity, relative_velocity
 from dpexp.physics.vessel import Vessel, rotation, vessel_rhs, wrap
@@ -34,7 +35,8 @@ class _Loop:
     """The run's parameters as the numpy modules take them."""
 
     vessel: Vessel
-    law: Law  # packed as for the engine (dpexp.core.problem.law_problem); its numpy twin is called
+    law: Law  # packed as for the engine (dpexp.core.parts.law_problem); its numpy twin is called
+    loads: Loads  # the extra loads, packed as for the engine; their numpy twins are called
     wind: tuple  # (speed, beta_towards, coefficients, AF, AL, sL, Loa)
     v_c: np.ndarray
     T_b: np.ndarray
@@ -45,7 +47,7 @@ class _Loop:
     tail: dict  # the sizes of STATE's tail fields (law, memory)
 
 
-def _loop(cfg: Config, law: Law, memory=None) -> _Loop:
+def _loop(cfg: Config, law: Law, loads: Loads, memory=None) -> _Loop:
     ship, sea = cfg.ship, cfg.sea
     w = ship.wind
     beta = wind_velocity_towards(sea.wind.speed, sea.wind.direction, sea.wind.convention)
@@ -54,8 +56,9 @@ def _loop(cfg: Config, law: Law, memory=None) -> _Loop:
     std = np.array(b.std) * 1e3 if b.enabled else np.zeros(3)
     T = np.array(b.T, float)
     pairs = dict(sorted(memory.pairs.items())) if memory is not None else {}
-    tail = {"law": law.x0.shape[0], "memory": sum(a.shape[0] for a, _, _ in pairs.values())}
-    return _Loop(Vessel(np.array(ship.M, float), np.array(ship.D, float)), law, wind,
+    tail = {"law": law.x0.shape[0], "memory": sum(a.shape[0] for a, _, _ in pairs.values()),
+            "loads": loads.x0.shape[0]}
+    return _Loop(Vessel(np.array(ship.M, float), np.array(ship.D, float)), law, loads, wind,
                  current_velocity(sea.current.speed, sea.current.direction), T, noise_gain(std, T),
                  np.array(cfg.sim.eta_d) * DEG,
                  (ship.Lpp, ship.B, ship.T, ship.crossflow_cd) if ship.crossflow else None, pairs, tail)
@@ -76,7 +79,8 @@ def _rhs(lp: _Loop, x: np.ndarray, eta_law: np.ndarray, w_b: np.ndarray, drift: 
     current = lp.vessel.D @ (nu - nu_r)
     cross = crossflow_drag(nu_r, *lp.crossflow) if lp.crossflow else np.zeros(3)
     bias = rotation(eta[2]).T @ b
-    d = bias + drift + wind + current + cross
+    forces, load_work = _extra_loads(lp, xs, dx, nu - nu_r)
+    d = bias + drift + wind + current + cross + forces.sum(axis=0)
     mu = np.zeros(3)
     mem, dmem, off = xs["memory"], STATE.get(dx, "memory", **lp.tail), 0
     for (i, j), (Ar, Br, Cr) in lp.memory.items():  # mu = sum C x, x_dot = A x + B nu_r,j
@@ -89,19 +93,35 @@ def _rhs(lp: _Loop, x: np.ndarray, eta_law: np.ndarray, w_b: np.ndarray, drift: 
     STATE.put(dx, "eta", eta_dot)
     STATE.put(dx, "nu", nu_dot)
     STATE.put(dx, "b", bias_rhs(b, w_b, lp.T_b, lp.E_b))
-    return dx, (tau, work, d, bias, drift, wind, current, cross)
+    return dx, (tau, work, d, bias, drift, wind, current, cross, forces, load_work)
+
+
+def _extra_loads(lp: _Loop, xs: dict, dx: np.ndarray, nu_c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each extra load's force (rows, config order) by its numpy twin, its state derivative into
+    ``dx``; and the loads' common work vector."""
+    loads = lp.loads
+    eta, nu = xs["eta"], xs["nu"]
+    forces, work = np.zeros((len(loads.names), 3)), np.zeros(loads.work_size)
+    x_loads, dx_loads = xs["loads"], STATE.get(dx, "loads", **lp.tail)
+    for k, comp in enumerate(loads.components):
+        i = LOAD_INDEX.unpack(loads.index[k])
+        p0, p1, x0, x1, w0, w1 = (int(i[f][0]) for f in LOAD_INDEX.names)
+        comp.twin(loads.params[p0:p1], x_loads[x0:x1].copy(), dx_loads[x0:x1], work[w0:w1], eta.copy(),
+                  nu.copy(), np.cos(eta[2]), np.sin(eta[2]), nu_c, forces[k])
+    return forces, work
 
 
 def _log(row: np.ndarray, x, meas, eta_c, wf, parts, lp: _Loop) -> None:
     """One log row (columns LOG by signal name; its tail the law's logged work entries)."""
-    tau, work, d, bias, drift, wind, current, cross = parts
+    tau, work, d, bias, drift, wind, current, cross, forces, load_work = parts
     xs = STATE.unpack(x, **lp.tail)
     signals = {"eta": xs["eta"], "nu": xs["nu"], "eta_measured": meas, "controller/eta": eta_c,
                "controller/nu": xs["nu"], "tau": tau, "disturbance": d,
                "disturbance_parts/bias": bias, "disturbance_parts/drift": drift,
                "disturbance_parts/wind": wind, "disturbance_parts/current": current,
-               "disturbance_parts/crossflow": cross, "eta_wf": wf, "law": work[lp.law.wlog]}
-    row[:] = LOG.pack(signals, complete=True, law=lp.law.wlog.shape[0])
+               "disturbance_parts/crossflow": cross, "eta_wf": wf, "law": work[lp.law.wlog],
+               "loads": np.concatenate([forces.ravel(), load_work[lp.loads.wlog]])}
+    row[:] = LOG.pack(signals, complete=True, law=lp.law.wlog.size, loads=forces.size + lp.loads.wlog.size)
 
 
 def _accumulate(acc, x, tau, eta_d, band, t, dt) -> None:
@@ -161,7 +181,7 @@ def integrate_reference(cfg: Config, field=None, memory=None) -> eng.Trajectory:
     from dpexp.core.problem import build_problem
 
     prob = build_problem(cfg, field, memory=memory)  # the run's scalars (steps, bands, x0) and packed law
-    lp = _loop(cfg, prob.law, memory)
+    lp = _loop(cfg, prob.law, prob.loads, memory)
     dt, n_steps, every = prob.dt, prob.n_steps, prob.log_every
     filt, xf, std, wave_on, sampled = _sensors(cfg, prob, field is not None)
     n_log = n_steps // every + 1

@@ -1,10 +1,11 @@
-"""The named signals of a run: the engine's log columns and the law's own signals, by run-file name, with
-units.
+"""The named signals of a run: the engine's log columns, the law's and the extra loads' own signals, by
+run-file name, with units.
 
 The loop logs LOG's fixed fields (dpexp.numerics.layout.LOG: the state, the measurement, what the law
 saw, tau and the loads), then the law's logged WORK entries (LOG's tail), and the law's whole state
 apart. :func:`named` turns those columns into arrays named as in run.h5; a law's signals are
-``controller/<name>`` with the shapes and units its SIGNALS declare (dpexp.numerics.component).
+``controller/<name>`` with the shapes and units its SIGNALS declare (dpexp.numerics.component); an extra
+load's force is ``disturbance_parts/<load>`` and its own signals ``loads/<load>/<name>``.
 """
 
 from __future__ import annotations
@@ -53,6 +54,15 @@ def named(problem, time: np.ndarray, log: np.ndarray, state: np.ndarray) -> dict
         elif sig.of == "state":
             data = state[:, comp.STATE.slice(field, **tails.get("STATE", {}))]
             out[f"{LAW_GROUP}/{name}"] = _shaped(data, sig.shape)
+    loads = problem.loads
+    for name in loads.names:
+        out[f"disturbance_parts/{name}"] = _shaped(log[:, col:col + 3], ())
+        col += 3
+    for name, lc, lt, sigs in zip(loads.names, loads.components, loads.tails, loads.logged, strict=True):
+        for sig in sigs:
+            width = lc.WORK.width(lc.SIGNALS[sig].field or sig, **lt.get("WORK", {}))
+            out[f"loads/{name}/{sig}"] = _shaped(log[:, col:col + width], lc.SIGNALS[sig].shape)
+            col += width
     return out
 
 
@@ -71,5 +81,9 @@ def constants(problem) -> dict[str, np.ndarray]:
 
 def units(problem) -> dict[str, str]:
     """Units of every signal a run of ``problem`` can write, by run-file name."""
-    comp = problem.law.component
-    return {**UNITS, **{f"{LAW_GROUP}/{name}": sig.units for name, sig in comp.SIGNALS.items()}}
+    comp, loads = problem.law.component, problem.loads
+    out = {**UNITS, **{f"{LAW_GROUP}/{name}": sig.units for name, sig in comp.SIGNALS.items()}}
+    for name, lc in zip(loads.names, loads.components, strict=True):
+        out[f"disturbance_parts/{name}"] = "N, N, N m"
+        out.update({f"loads/{name}/{sig}": s.units for sig, s in lc.SIGNALS.items()})
+    return out

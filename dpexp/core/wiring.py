@@ -3,13 +3,15 @@ from it.
 
 numba's on-disk cache serves a compiled function only if every function it calls is a module global
 known at compile time (a function passed as an argument is compiled again in every process). So the
-loop for another law is its own module: the source of :mod:`dpexp.core.loop` with the import marked
-``# @component law`` replaced by that law's, written once to a cache folder and imported, so numba
-caches it like the built-in loop. The file name is a hash of the template, of every source the loop
-inlines and of the law's module; a file is created atomically and never rewritten (a new modification
-time would void numba's cache), so any number of processes can share the folder.
+loop for another law, or with extra loads, is its own module: the source of :mod:`dpexp.core.loop` with
+the import marked ``# @component law`` replaced by that law's, and the calls of the extra loads at the
+lines marked ``# @component loads`` and ``# @component definitions``, written once to a cache folder
+and imported, so numba caches it like the built-in loop. The file name is a hash of that source (the
+template, the digest of every source the loop inlines, and each component module's digest); a file is
+created atomically and never rewritten (a new modification time would void numba's cache), so any
+number of processes can share the folder.
 
-A law given as a plain numpy function runs through a small compiled wrapper that calls it in numba's
+A law or load given as a plain numpy function runs through a small compiled wrapper that calls it in numba's
 object mode: the prototyping path, about 100 times slower than a compiled law.
 
 The folder is ``$DPEXP_CACHE_DIR/wiring`` if that is set, else ``$XDG_CACHE_HOME/dpexp/wiring`` (by
@@ -22,23 +24,28 @@ import hashlib
 import importlib.util
 import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from types import ModuleType
 
 from dpexp.core import loop as template
-from dpexp.numerics.component import Component, ComponentError
+from dpexp.numerics.component import ROLES, Component, ComponentError
 from dpexp.numerics.jitcache import source_digest
 
-MARK = "# @component law"
-PROTOTYPE = '''from {module} import law as _law_numpy  # @component law (plain numpy: the prototyping path)
+MARKS = ("# @component law", "# @component loads", "# @component definitions")
+PROTOTYPE = '''from {module} import {role} as _{name}_numpy  # plain numpy: the prototyping path
 from numba import objmode
 
 
 @njit(cache=True)
-def law(p, x, dx, w, eta, nu, c, s, eta_d, tau):
-    """The plain numpy law of {module} called in numba's object mode."""
+def {name}({args}):
+    """The plain numpy {role} of {module} called in numba's object mode."""
     with objmode():
-        _law_numpy(p, x, dx, w, eta, nu, c, s, eta_d, tau)
+        _{name}_numpy({args})
+'''
+CALL = '''    x0, x1 = base + lidx[{k}, I_X0], base + lidx[{k}, I_X1]
+    _load_{k}(lpar[lidx[{k}, I_P0]:lidx[{k}, I_P1]], x[x0:x1], dx[x0:x1], lw[lidx[{k}, I_W0]:lidx[{k}, I_W1]],
+            eta, nu, c, s, nu_c, w[W_LOADS + {f0}:W_LOADS + {f1}])
 '''
 _MODULES: dict[str, ModuleType] = {}
 _NOTED: set[str] = set()
@@ -53,35 +60,77 @@ def cache_dir() -> Path:
     return Path(base).expanduser() / "dpexp" / "wiring"
 
 
-def loop_for(law: Component) -> ModuleType:
-    """The loop module that calls ``law``: dpexp.core.loop when it is the template's own law, else the
-    generated wiring module (created on first use, then cached)."""
-    if not law.prototype and law.home == template.LAW_HOME:
+def loop_for(law: Component, loads: Sequence[Component] = ()) -> ModuleType:
+    """The loop module that calls ``law`` and the extra ``loads`` (in order): dpexp.core.loop when it is
+    the template's own law and there is no extra load, else the generated wiring module (created on
+    first use, then cached)."""
+    if not law.prototype and law.home == template.LAW_HOME and not loads:
         return template
-    if law.prototype and law.home not in _NOTED:
-        _NOTED.add(law.home)
-        print(f"dpexp: note: {law.spec}: law is a plain numpy function, run through numba's object mode "
-              "(the prototyping path, about 100 times slower); decorate it with @numba.njit(cache=True) "
-              "when it works", file=sys.stderr)
-    source = _source(law)
+    for comp in (law, *loads):
+        if comp.prototype and comp.home not in _NOTED:
+            _NOTED.add(comp.home)
+            print(f"dpexp: note: {comp.spec}: {comp.role} is a plain numpy function, run through numba's "
+                  "object mode (the prototyping path, about 100 times slower); decorate it with "
+                  "@numba.njit(cache=True) when it works", file=sys.stderr)
+    source = _source(law, loads)
     name = "dpexp_wiring_" + hashlib.sha256(source.encode()).hexdigest()[:20]
     if name not in _MODULES:
         _MODULES[name] = _import(_write(name, source), name)
     return _MODULES[name]
 
 
-def _source(law: Component) -> str:
-    """The template's text with the law's import; a header names the inputs (their digest included,
-    so a changed kernel source gives another file)."""
+def _source(law: Component, loads: Sequence[Component]) -> str:
+    """The template's text with the law's import and the extra loads' calls; a header names the inputs
+    (their digests included, so a changed kernel source gives another file)."""
     text = Path(template.__file__).read_text()
-    lines = [ln for ln in text.splitlines() if ln.rstrip().endswith(MARK)]
-    if len(lines) != 1:
-        raise RuntimeError(f"dpexp.core.loop must have exactly one line ending in {MARK!r}")
-    new = PROTOTYPE.format(module=law.home) if law.prototype else f"from {law.home} import law  {MARK}"
+    lines = {}
+    for mark in MARKS:
+        found = [ln for ln in text.splitlines() if ln.strip().startswith(mark) or ln.rstrip().endswith(mark)]
+        if len(found) != 1:
+            raise RuntimeError(f"dpexp.core.loop must have exactly one line marked {mark!r}")
+        lines[mark] = found[0]
+    law_line = (PROTOTYPE.format(module=law.home, role="law", name="law", args=", ".join(ROLES["law"]))
+                if law.prototype else f"from {law.home} import law  # @component law")
+    text = text.replace(lines[MARKS[0]], law_line)
+    if loads:
+        text = text.replace(lines[MARKS[1]], "    _extra_loads(x, dx, w, c, s, ld, X_LAW + lv[0].shape[0] + "
+                                             "fm[2].shape[0])")
+        text = text.replace(lines[MARKS[2]], _loads_source(loads))
     inputs = source_digest(template.KERNEL_MODULES)
-    header = (f"# Generated by dpexp.core.wiring from dpexp.core.loop for the law {law.home}; do not edit.\n"
-              f"# inputs: loop kernels {inputs[:16]}, law {law.digest[:16]}\n")
-    return header + text.replace(lines[0], new)
+    digests = ", ".join(c.digest[:16] for c in (law, *loads))
+    header = (f"# Generated by dpexp.core.wiring from dpexp.core.loop for the law {law.home} and the loads "
+              f"{[c.home for c in loads]}; do not edit.\n# inputs: loop kernels {inputs[:16]}, components "
+              f"{digests}\n")
+    return header + text
+
+
+def _loads_source(loads: Sequence[Component]) -> str:
+    """The imports of the extra loads and ``_extra_loads``, which calls each with its slices of the
+    loads' parameters, states and work (index rows LOAD_INDEX) and adds its force to d."""
+    out = []
+    for k, comp in enumerate(loads):
+        if comp.prototype:
+            out.append(PROTOTYPE.format(module=comp.home, role="load", name=f"_load_{k}",
+                                        args=", ".join(ROLES["load"])))
+        else:
+            out.append(f"from {comp.home} import load as _load_{k}\n")
+    calls = "".join(CALL.format(k=k, f0=3 * k, f1=3 * k + 3) for k in range(len(loads)))
+    total = " + ".join(f"w[W_LOADS + {3 * k} + i]" for k in range(len(loads)))
+    homes = ", ".join(f"sys.modules[{c.home!r}]" for c in loads if not c.prototype)
+    out.append(f'''
+
+@njit(cache=True, inline="always")
+def _extra_loads(x, dx, w, c, s, ld, base):
+    """The extra loads: each one's force into w[W_LOADS + 3 k:] (k in config order), added to d."""
+    lpar, lidx, lw = ld
+    eta, nu, nu_c = x[X_ETA:X_ETA + 3], x[X_NU:X_NU + 3], w[W_NUC:W_NUC + 3]
+{calls}    for i in range(3):
+        w[W_D + i] += {total}
+
+
+EXTRA_MODULES = ({homes}{"," if homes else ""})
+''')
+    return "".join(out)
 
 
 def _write(name: str, source: str) -> Path:

@@ -24,9 +24,16 @@ A component is one Python module (plus its config YAML) for one role of the loop
   ``absent(cfg) -> set`` (signals a config does not produce) and ``metrics(x, tails) -> dict`` (metrics
   of its final state ``x``; ``tails`` as ``pack`` gave them).
 
+An environmental load of a user's own (role ``load``; ``loads.NAME`` in the config) defines the same,
+with ``ROLE = "load"`` and ``load(p, x, dx, w, eta, nu, c, s, nu_c, f)`` instead of ``law``: ``eta``,
+``nu`` the true low-frequency position and velocity, ``nu_c`` the current's velocity in the body frame
+(m/s, m/s, 0), and ``f`` its generalized force in the body frame (N, N, N m), added to the disturbance
+d and logged as ``/disturbance_parts/NAME``; its SIGNALS (fields of WORK) are logged as
+``/loads/NAME/SIGNAL``.
+
 :func:`load_component` imports such a module from a dotted name (``dpexp.control.nn``) or from the path
 of a ``.py`` file (a user's own law, in their own folder), and checks the contract.
-This module imports numpy only (and numba's dispatcher type): the config layer uses it.
+This module imports numpy only: the config layer uses it.
 """
 
 from __future__ import annotations
@@ -47,8 +54,11 @@ import numpy as np
 
 from dpexp.numerics.layout import Layout
 
-ROLES = {"law": ("law",)}  # role -> the function(s) its module must define
-LAW_ARGS = ("p", "x", "dx", "w", "eta", "nu", "c", "s", "eta_d", "tau")
+# role -> the arguments of the function of that name its module must define
+ROLES = {
+    "law": ("p", "x", "dx", "w", "eta", "nu", "c", "s", "eta_d", "tau"),
+    "load": ("p", "x", "dx", "w", "eta", "nu", "c", "s", "nu_c", "f"),
+}
 
 
 class ComponentError(ValueError):
@@ -109,12 +119,12 @@ class Component:
         return dict(fn(x, tails)) if fn is not None else {}
 
 
-_LOADED: dict[tuple[str, str], Component] = {}
+_LOADED: dict[tuple[str, str, str], Component] = {}
 
 
 def load_component(spec: str, role: str = "law", field: str = "controller.component") -> Component:
-    """The component named by ``spec``: a dotted module name, or the path of a ``.py`` file (relative
-    to the working directory); cached per module source.
+    """The component of role ``role`` (``law`` or ``load``) named by ``spec``: a dotted module name, or
+    the path of a ``.py`` file (relative to the working directory); cached per module source and role.
 
     Raises
     ------
@@ -122,7 +132,7 @@ def load_component(spec: str, role: str = "law", field: str = "controller.compon
         One line naming ``field``: the module cannot be found or imported, or breaks the contract.
     """
     module, digest = _import(spec, field)
-    key = (module.__name__, digest)
+    key = (module.__name__, digest, role)
     if key not in _LOADED:
         _LOADED[key] = _check(module, spec, role, digest, field)
     return _LOADED[key]
@@ -200,14 +210,15 @@ def _check(module: ModuleType, spec: str, role: str, digest: str, field: str) ->
     _check_signals(module, where)
     if not callable(getattr(module, "pack", None)):
         raise ComponentError(f"{where}: pack(cfg, ship) -> (params, x0) is missing")
-    kernel = getattr(module, "law", None)
+    want = ROLES[role]
+    kernel = getattr(module, role, None)
     if kernel is None or not callable(kernel):
-        raise ComponentError(f"{where}: law{LAW_ARGS} is missing".replace("'", ""))
+        raise ComponentError(f"{where}: {role}({', '.join(want)}) is missing")
     py = getattr(kernel, "py_func", kernel)
     args = tuple(inspect.signature(py).parameters)
-    if len(args) != len(LAW_ARGS):
-        raise ComponentError(f"{where}: law takes {len(args)} arguments; allowed: "
-                             f"law({', '.join(LAW_ARGS)})")
+    if len(args) != len(want):
+        raise ComponentError(f"{where}: {role} takes {len(args)} arguments; allowed: "
+                             f"{role}({', '.join(want)})")
     prototype = not hasattr(kernel, "py_func")
     twin = getattr(module, "twin", None) or py  # by default the law's own Python source
     return Component(module, role, spec, _with_names(schema), kernel, twin, prototype, digest,

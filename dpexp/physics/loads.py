@@ -26,6 +26,7 @@ RHO_WATER = 1025.0  # kg/m^3 (MSS crossFlowDrag.m)
 # Offsets in the scratch vector ``w`` (dpexp.numerics.layout.SCRATCH) and the state x (STATE).
 W_D, W_BIAS, W_DRIFT, W_WIND, W_CUR, W_XFLOW = SCRATCH.offsets("d", "bias", "drift", "wind", "current",
                                                                "crossflow")
+W_NUC = SCRATCH.offset("nu_c")
 X_NU, X_B = STATE.offsets("nu", "b")
 
 
@@ -89,7 +90,8 @@ def _crossflow(pp, u_r, v_r, r, w):
 @njit(cache=True, inline="always")
 def environment_loads(pp, x, c, s, drift, w):
     """d = R^T b + drift + wind + D (nu - nu_r) + cross-flow drag(nu_r), body frame, to w[W_D:]; its
-    parts to w[W_BIAS:], w[W_DRIFT:], w[W_WIND:], w[W_CUR:], w[W_XFLOW:]; c, s = cos, sin psi."""
+    parts to w[W_BIAS:], w[W_DRIFT:], w[W_WIND:], w[W_CUR:], w[W_XFLOW:], and the current's body-frame
+    velocity nu - nu_r to w[W_NUC:] (for the extra loads); c, s = cos, sin psi."""
     w[W_BIAS] = c * x[X_B] + s * x[X_B + 1]
     w[W_BIAS + 1] = -s * x[X_B] + c * x[X_B + 1]
     w[W_BIAS + 2] = x[X_B + 2]
@@ -98,6 +100,7 @@ def environment_loads(pp, x, c, s, drift, w):
     _wind(pp, x, c, s, w)
     vb0 = c * pp[P_VC] + s * pp[P_VC + 1]
     vb1 = -s * pp[P_VC] + c * pp[P_VC + 1]
+    w[W_NUC], w[W_NUC + 1], w[W_NUC + 2] = vb0, vb1, 0.0
     for i in range(3):
         w[W_CUR + i] = pp[P_D + 3 * i] * vb0 + pp[P_D + 3 * i + 1] * vb1
     _crossflow(pp, x[X_NU] - vb0, x[X_NU + 1] - vb1, x[X_NU + 2], w)

@@ -1,0 +1,104 @@
+"""The components a config selects (dpexp.numerics.component): the control law that
+``controller.component`` names (or the built-in law of ``controller.name``), the extra environmental
+loads of ``loads.NAME.component``, and their packed vectors, checked against the layouts they declare."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from dpexp.numerics.component import Component, ComponentError, Ship, load_component
+
+# The built-in laws: controller.name -> its component module (the YAML's ``component`` may say the same).
+CONTROLLERS: dict[str, str] = {
+    "proposed": "dpexp.control.proposed_law",
+    "baseline": "dpexp.control.baseline_law",
+    "open_loop": "dpexp.control.open_loop",
+}
+
+
+def law_spec(name: Any, component: Any) -> str:
+    """The module a controller entry names: ``component`` if set, else the built-in law ``name``.
+
+    Raises
+    ------
+    ComponentError
+        Neither is usable (one line naming controller.name and the allowed values).
+    """
+    if component not in (None, ""):
+        return component
+    if isinstance(name, str) and name in CONTROLLERS:
+        return CONTROLLERS[name]
+    raise ComponentError(f"controller.name: {name!r} is not allowed; allowed: {', '.join(CONTROLLERS)}, or "
+                         "a law of your own named by controller.component (README, 'Your own control law')")
+
+
+def law_of(ctl: Any) -> Component:
+    """The component of a typed controller config."""
+    return load_component(law_spec(ctl.name, ctl.component))
+
+
+def load_of(name: str, entry: Any) -> Component:
+    """The component of the extra load ``loads.NAME`` (a typed entry, or its plain mapping)."""
+    spec = entry.get("component") if isinstance(entry, dict) else entry.component
+    return load_component(spec, "load", f"loads.{name}.component")
+
+
+def packed(ctl: Any, M: Any, D: Any, dt: float) -> tuple[Component, np.ndarray, np.ndarray, dict]:
+    """The law's component, parameter vector, initial state and tail sizes (its ``pack``), each vector
+    checked against its layout (ComponentError, one line, otherwise)."""
+    return pack_component(law_of(ctl), ctl, M, D, dt, "controller.component")
+
+
+def pack_component(comp: Component, entry: Any, M: Any, D: Any, dt: float,
+                   field: str) -> tuple[Component, np.ndarray, np.ndarray, dict]:
+    """A component's ``pack`` of its typed config ``entry``, the vectors checked against its layouts;
+    errors name ``field``."""
+    where = f"{field}: {comp.spec}"
+    try:
+        out = comp.pack(entry, Ship(np.array(M, float), np.array(D, float), float(dt)))
+        params, x0 = (np.ascontiguousarray(np.asarray(v, dtype=float)) for v in out[:2])
+        tails = dict(out[2]) if len(out) > 2 else {}
+        for name, vec in (("PARAMS", params), ("STATE", x0)):
+            want = getattr(comp, name).size(**tails.get(name, {}))
+            if vec.ndim != 1 or vec.shape[0] != want:
+                raise ComponentError(f"{where}: pack gave {name} of shape {vec.shape}; its layout holds "
+                                     f"{want}")
+        comp.WORK.size(**tails.get("WORK", {}))
+    except ComponentError:
+        raise
+    except Exception as err:  # noqa: BLE001 - a user's pack, in one line
+        raise ComponentError(f"{where}: pack failed: {type(err).__name__}: {err}") from None
+    return comp, params, x0, tails
+
+
+def packed_loads(cfg: Any) -> list[tuple[str, Component, Any, np.ndarray, np.ndarray, dict]]:
+    """(name, component, entry, params, x0, tails) of every extra load of a typed config, by name."""
+    out = []
+    for name in sorted(cfg.loads):
+        entry = cfg.loads[name]
+        comp = load_of(name, entry)
+        _, p, x0, tails = pack_component(comp, entry, cfg.ship.M, cfg.ship.D, cfg.sim.dt,
+                                         f"loads.{name}.component")
+        out.append((name, comp, entry, p, x0, tails))
+    return out
+
+
+def logged_work(comp: Component, entry: Any, tails: dict) -> list[str]:
+    """The names of a component's SIGNALS of its WORK vector that ``entry`` produces, in order."""
+    absent = comp.absent(entry)
+    return [name for name, sig in comp.SIGNALS.items() if sig.of == "work" and name not in absent]
+
+
+def log_columns(cfg: Any) -> int:
+    """Columns of a run's log beyond LOG's fixed fields and the time: the law's logged work entries and
+    state, and each extra load's force and logged work entries."""
+    comp, _, x0, tails = packed(cfg.controller, cfg.ship.M, cfg.ship.D, cfg.sim.dt)
+    wt = tails.get("WORK", {})
+    n = x0.shape[0] + sum(comp.WORK.width(comp.SIGNALS[s].field or s, **wt)
+                          for s in logged_work(comp, cfg.controller, tails))
+    for _, lc, entry, _, _, lt in packed_loads(cfg):
+        lw = lt.get("WORK", {})
+        n += 3 + sum(lc.WORK.width(lc.SIGNALS[s].field or s, **lw) for s in logged_work(lc, entry, lt))
+    return n

@@ -1,0 +1,79 @@
+"""The components of a run packed for the loop: its control law and its extra loads
+(dpexp.numerics.component; chosen and packed by dpexp.config.components)."""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from dpexp.config.components import logged_work, packed, packed_loads
+from dpexp.numerics.component import Component
+from dpexp.numerics.layout import LOAD_INDEX
+
+
+class Law(NamedTuple):
+    """The run's law: its component, parameter vector, initial state, tail sizes (PARAMS, STATE, WORK),
+    work size, the SIGNALS this config produces, and the work entries logged (indices, in SIGNALS
+    order)."""
+
+    component: Component
+    params: np.ndarray
+    x0: np.ndarray
+    tails: dict
+    work_size: int
+    present: tuple
+    wlog: np.ndarray
+
+
+class Loads(NamedTuple):
+    """The run's extra loads, in name order: names, components, their parameters concatenated, the
+    index of each one's slices (rows LOAD_INDEX), their initial states concatenated, tail sizes, the
+    size of their common work vector, and the work entries logged with each one's logged signals."""
+
+    names: tuple
+    components: tuple
+    params: np.ndarray
+    index: np.ndarray
+    x0: np.ndarray
+    tails: tuple
+    work_size: int
+    wlog: np.ndarray
+    logged: tuple  # per load: the names of its logged work signals
+
+
+def _indices(comp: Component, names: list[str], tails: dict, offset: int = 0) -> np.ndarray:
+    """The WORK indices of ``comp``'s signals ``names``, in order, shifted by ``offset``."""
+    work, wtail = comp.WORK, tails.get("WORK", {})
+    idx = [np.arange(work.size(**wtail))[work.slice(comp.SIGNALS[n].field or n, **wtail)] for n in names]
+    return np.concatenate(idx).astype(np.int64) + offset if idx else np.zeros(0, np.int64)
+
+
+def law_problem(cfg: Any) -> Law:
+    """The law of a validated config packed for the loop (dpexp.config.components.packed: its
+    component's ``pack``, sizes checked) and the work entries it logs."""
+    comp, params, x0, tails = packed(cfg.controller, cfg.ship.M, cfg.ship.D, cfg.sim.dt)
+    present = tuple(name for name in comp.SIGNALS if name not in comp.absent(cfg.controller))
+    wlog = _indices(comp, logged_work(comp, cfg.controller, tails), tails)
+    return Law(comp, params, x0, tails, comp.WORK.size(**tails.get("WORK", {})), present, wlog)
+
+
+def loads_problem(cfg: Any) -> Loads:
+    """The extra loads of a validated config (``loads.NAME``), packed and indexed for the loop."""
+    names, comps, params, index, x0, tails, wlog, logged = [], [], [], [], [], [], [], []
+    p = x = w = 0
+    for name, comp, entry, lp, lx, lt in packed_loads(cfg):
+        size = comp.WORK.size(**lt.get("WORK", {}))
+        row = LOAD_INDEX.pack({"p0": p, "p1": p + lp.size, "x0": x, "x1": x + lx.size, "w0": w,
+                               "w1": w + size})
+        sigs = logged_work(comp, entry, lt)
+        names.append(name), comps.append(comp), params.append(lp), index.append(row), x0.append(lx)
+        tails.append(lt), wlog.append(_indices(comp, sigs, lt, w)), logged.append(tuple(sigs))
+        p, x, w = p + lp.size, x + lx.size, w + size
+
+    def cat(parts: list, dtype=float) -> np.ndarray:
+        return np.ascontiguousarray(np.concatenate(parts).astype(dtype)) if parts else np.zeros(0, dtype)
+
+    idx = np.array(index, dtype=np.int64).reshape(-1, LOAD_INDEX.size())
+    return Loads(tuple(names), tuple(comps), cat(params), idx, cat(x0), tuple(tails), w,
+                 cat(wlog, np.int64), tuple(logged))
