@@ -189,7 +189,7 @@ def test_compiled_loop_cache_is_keyed_on_every_kernel_source():
     assert loop.CACHE_KEYED
     names = sorted(Path(m.__file__).name for m in loop.KERNEL_MODULES)
     assert names == ["angles.py", "borrow.py", "kernels_waves.py", "layout.py", "loads.py", "loop.py",
-                     "nn.py"]
+                     "nn.py", "stepping.py"]
     digest = hashlib.sha256(b"".join(Path(m.__file__).read_bytes() for m in loop.KERNEL_MODULES)).hexdigest()
     assert loop.run_block._cache._cache_file._source_stamp == digest
     # the kernels read their offsets from dpexp.numerics.layout: their own caches cover it too
@@ -222,13 +222,13 @@ def test_cached_run_noise_equals_the_per_block_draws(monkeypatch):
 
 
 def test_stage_heading_trigonometry_by_angle_sum_matches_direct_evaluation():
-    """loop._cos_sin: cos, sin of a stage's psi from the step's by the angle sum and a series for the
+    """stepping.cos_sin: cos, sin of a stage's psi from the step's by the angle sum and a series for the
     increment (|d| < 0.01 rad), directly beyond; both within a few ulps of numpy."""
-    from dpexp.core.loop import _cos_sin
+    from dpexp.core.stepping import cos_sin
 
     rng = np.random.default_rng(5)
     for psi0 in rng.uniform(-4.0, 4.0, 50):
         cs0 = np.array([np.cos(psi0), np.sin(psi0), psi0])
         for d in np.concatenate([[0.0, 1e-12, -9.99e-3, 9.99e-3, 1e-2, -0.05], rng.uniform(-0.02, 0.02, 20)]):
-            c, s = _cos_sin(psi0 + d, cs0)
+            c, s = cos_sin(psi0 + d, cs0)
             assert abs(c - np.cos(psi0 + d)) < 4e-16 and abs(s - np.sin(psi0 + d)) < 4e-16

@@ -5,6 +5,7 @@ defaults:
   - sea: state2
   - sensors: paper
   - controller: proposed
+  - actuators: ideal    # ideal: the law's force applied exactly (the paper's set-up)
   - sim: default
   - experiment: null    # experiment=example1 | example2 (experiment files list only what they change)
   - grid: null          # grid=NAME: a batched gain grid inside one job (dpexp/conf/grid/)

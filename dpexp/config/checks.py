@@ -14,7 +14,15 @@ from typing import Any
 
 import numpy as np
 
-from dpexp.config.components import CONTROLLERS, law_of, load_of, packed, packed_loads
+from dpexp.config.components import (
+    CONTROLLERS,
+    actuator_of,
+    law_of,
+    load_of,
+    packed,
+    packed_actuator,
+    packed_loads,
+)
 from dpexp.config.schema import (
     CHOICES,
     LENGTHS,
@@ -42,7 +50,7 @@ def check_values(cfg: Config) -> None:
         if value not in allowed:
             raise ConfigError(f"{key}: {show(value)} is not allowed; allowed: {', '.join(allowed)}")
     for f in dataclasses.fields(cfg):
-        if f.name not in ("grid", "controller", "loads"):
+        if f.name not in ("grid", "controller", "loads", "actuators"):
             check_ranges(getattr(cfg, f.name), f.name)
     _check_ship(cfg.ship)
     _check_sim(cfg.sim)
@@ -86,9 +94,11 @@ def _check_law(cfg: Config) -> None:
         _user_numbers(cfg.controller, "controller", getattr(comp.module, "RANGES", {}))
     for name, entry in cfg.loads.items():
         _user_numbers(entry, f"loads.{name}", getattr(load_of(name, entry).module, "RANGES", {}))
+    _user_numbers(cfg.actuators, "actuators", getattr(actuator_of(cfg.actuators).module, "RANGES", {}))
     try:
         packed(cfg.controller, cfg.ship.M, cfg.ship.D, cfg.sim.dt)
         packed_loads(cfg)
+        packed_actuator(cfg)
     except ComponentError as err:
         raise ConfigError(str(err)) from None
 

@@ -1,6 +1,7 @@
 """The components a config selects (dpexp.numerics.component): the control law that
 ``controller.component`` names (or the built-in law of ``controller.name``), the extra environmental
-loads of ``loads.NAME.component``, and their packed vectors, checked against the layouts they declare."""
+loads of ``loads.NAME.component``, the actuator stage of ``actuators``, and their packed vectors,
+checked against the layouts they declare."""
 
 from __future__ import annotations
 
@@ -10,12 +11,14 @@ import numpy as np
 
 from dpexp.numerics.component import Component, ComponentError, Ship, load_component
 
-# The built-in laws: controller.name -> its component module (the YAML's ``component`` may say the same).
+# The built-in laws and actuator stages: name -> its component module (the YAML's ``component`` says the
+# same).
 CONTROLLERS: dict[str, str] = {
     "proposed": "dpexp.control.proposed_law",
     "baseline": "dpexp.control.baseline_law",
     "open_loop": "dpexp.control.open_loop",
 }
+ACTUATORS: dict[str, str] = {"ideal": "dpexp.physics.ideal_actuator"}
 
 
 def law_spec(name: Any, component: Any) -> str:
@@ -37,6 +40,18 @@ def law_spec(name: Any, component: Any) -> str:
 def law_of(ctl: Any) -> Component:
     """The component of a typed controller config."""
     return load_component(law_spec(ctl.name, ctl.component))
+
+
+def actuator_of(entry: Any) -> Component:
+    """The component of the actuator stage (a typed ``actuators`` entry)."""
+    spec = entry.component or ACTUATORS.get(entry.name)
+    return load_component(spec, "actuator", "actuators.component")
+
+
+def packed_actuator(cfg: Any) -> tuple[Component, np.ndarray, np.ndarray, dict]:
+    """The actuator stage's component, parameters, initial state and tail sizes, sizes checked."""
+    return pack_component(actuator_of(cfg.actuators), cfg.actuators, cfg.ship.M, cfg.ship.D, cfg.sim.dt,
+                          "actuators.component")
 
 
 def load_of(name: str, entry: Any) -> Component:
@@ -101,4 +116,9 @@ def log_columns(cfg: Any) -> int:
     for _, lc, entry, _, _, lt in packed_loads(cfg):
         lw = lt.get("WORK", {})
         n += 3 + sum(lc.WORK.width(lc.SIGNALS[s].field or s, **lw) for s in logged_work(lc, entry, lt))
+    ac, _, _, at = packed_actuator(cfg)
+    if ac.spec != ACTUATORS["ideal"]:
+        aw = at.get("WORK", {})
+        n += 3 + sum(ac.WORK.width(ac.SIGNALS[s].field or s, **aw)
+                     for s in logged_work(ac, cfg.actuators, at))
     return n

@@ -9,6 +9,7 @@ from typing import Any, NamedTuple, Optional
 
 from omegaconf import MISSING
 
+from dpexp.physics.ideal_actuator import Config as IdealActuatorConfig
 from dpexp.physics.wind import BLENDERMANN
 
 
@@ -154,6 +155,7 @@ class Config:
     store: StoreConfig
     grid: Optional[GridConfig] = None  # noqa: UP045
     loads: dict[str, Any] = field(default_factory=dict)  # extra loads: name -> its component's schema
+    actuators: Any = field(default_factory=IdealActuatorConfig)  # its component's schema
 
 
 GROUPS: dict[str, type] = {

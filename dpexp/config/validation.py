@@ -17,7 +17,7 @@ from typing import Any, Union, get_args, get_origin, get_type_hints
 from omegaconf import MISSING, DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from dpexp.config.components import CONTROLLERS, law_spec
+from dpexp.config.components import ACTUATORS, CONTROLLERS, law_spec
 from dpexp.config.schema import GROUPS, OPTIONAL_GROUPS, RANGES, Config, Range
 from dpexp.numerics.component import ComponentError, load_component
 
@@ -188,7 +188,7 @@ def validate(cfg: DictConfig | dict) -> Config:
     from dpexp.config.checks import check_values
 
     cfg = _plain(cfg)
-    allowed = [*GROUPS, "controller", *OPTIONAL_GROUPS, "loads"]
+    allowed = [*GROUPS, "controller", *OPTIONAL_GROUPS, "loads", "actuators"]
     for key in cfg:
         if key not in allowed:
             raise ConfigError(f"{key}: unknown key; allowed: {', '.join(allowed)}")
@@ -199,6 +199,7 @@ def validate(cfg: DictConfig | dict) -> Config:
         parts[group] = _build(cfg[group], schema, group)
     parts["controller"] = _build_law(cfg.get("controller"))
     parts["loads"] = _build_loads(cfg.get("loads"))
+    parts["actuators"] = _build_actuators(cfg.get("actuators", {"name": "ideal"}))
     for group, schema in OPTIONAL_GROUPS.items():
         if cfg.get(group) is not None:
             parts[group] = _build(cfg[group], schema, group)
@@ -219,6 +220,23 @@ def _build_law(ctl: Any) -> Any:
     except ComponentError as err:
         raise ConfigError(str(err)) from None
     return _build(ctl, comp.schema, "controller")
+
+
+def _build_actuators(node: Any) -> Any:
+    """The actuators entry as the schema of its stage's component (default: ideal), or ConfigError."""
+    if not isinstance(node, dict):
+        raise ConfigError(f"actuators: expected a mapping with keys name, component and the stage's own, got "
+                          f"{show(node)}")
+    name, spec = (_text(node[k], f"actuators.{k}") if node.get(k) is not None else None
+                  for k in ("name", "component"))
+    if not spec and name not in ACTUATORS:
+        raise ConfigError(f"actuators.name: {show(name)} is not allowed; allowed: {', '.join(ACTUATORS)}, "
+                          "or a stage of your own named by actuators.component")
+    try:
+        comp = load_component(spec or ACTUATORS[name], "actuator", "actuators.component")
+    except ComponentError as err:
+        raise ConfigError(str(err)) from None
+    return _build(node, comp.schema, "actuators")
 
 
 BUILT_IN_PARTS = ("bias", "drift", "wind", "current", "crossflow")  # the d parts of dpexp.physics.loads

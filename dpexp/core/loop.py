@@ -19,18 +19,17 @@ import numpy as np
 from numba import njit
 
 from dpexp.control.nn import law  # @component law
+from dpexp.core import stepping
+from dpexp.core.stepping import accumulate, cos_sin, filter_step, healthy, memory, stage
 from dpexp.numerics import angles
 from dpexp.numerics import borrow as borrow_module
 from dpexp.numerics import layout as layout_module
-from dpexp.numerics.angles import wrap
 from dpexp.numerics.borrow import borrow
 from dpexp.numerics.jitcache import key_caches
 from dpexp.numerics.layout import (
-    ACC,
     HEADING,
     LOAD_INDEX,
     LOG,
-    MEMORY_PAIR,
     PLANT,
     SCRATCH,
     STATE,
@@ -44,11 +43,11 @@ from dpexp.physics.loads import environment_loads
 
 LAW_HOME = law.__module__  # where the law imported above lives (dpexp.core.wiring replaces that import)
 # Named offsets (compile-time constants) of the layouts the loop reads (dpexp.numerics.layout).
-P_MINV, P_D, P_VC, P_TINV, P_E = PLANT.offsets("Minv", "D", "v_c", "Tb_inv", "E_b")
+P_MINV, P_D, P_TINV, P_E = PLANT.offsets("Minv", "D", "Tb_inv", "E_b")
 W_TAU, W_D, W_F, W_NUC, W_LOADS = SCRATCH.offsets("tau", "d", "force", "nu_c", "loads")
+W_APPLIED = W_TAU  # the force the actuators apply: tau itself with the ideal stage (the wiring may move it)
 W_BIAS, W_DRIFT, W_WIND, W_CUR, W_XFLOW = SCRATCH.offsets("bias", "drift", "wind", "current", "crossflow")
 X_ETA, X_NU, X_B, X_LAW = STATE.offsets("eta", "nu", "b", "law")
-A_ABS, A_ABS_OUT, A_ENERGY, A_T_OUT = ACC.offsets("abs_error", "abs_error_out", "energy", "t_out")
 L_ETA, L_NU, L_MEAS, L_TAU, L_DIST = LOG.offsets("eta", "nu", "eta_measured", "tau", "disturbance")
 L_ETAC, L_NUC, L_LAW = LOG.offsets("controller/eta", "controller/nu", "law")
 L_BIAS, L_DRIFT, L_WIND, L_CUR, L_XFLOW = LOG.offsets(
@@ -58,37 +57,39 @@ L_WF = LOG.offset("eta_wf")
 # scratch w, the law's work vector, the held short vectors, the wave sums, the filter's next state, the
 # wave scalars (dpexp.physics.kernels_waves), the held eta_c's and the step's HEADING.
 R_K1, R_K2, R_K3, R_K4, R_XS = WORK.offsets("k1", "k2", "k3", "k4", "stage")
-R_W, R_LW, R_DW = WORK.offsets("scratch", "law_work", "load_work")
+R_W, R_LW, R_DW, R_AW = WORK.offsets("scratch", "law_work", "load_work", "actuator_work")
 R_ETAC, R_MEAS, R_WF, R_DRIFT, R_WB = WORK.offsets("eta_c", "meas", "eta_wf", "drift", "w_b")
 R_CS, R_WOUT, R_FNEW = WORK.offsets("heading_c", "wave_sums", "filter_new")
 R_SC, R_CS0 = WORK.offsets("wave_sc", "heading0")
 H_COS, H_SIN, H_PSI = HEADING.offsets("cos", "sin", "psi")
-M_I, M_J, M_OFF, M_ORDER, M_AOFF = MEMORY_PAIR.offsets("i", "j", "offset", "order", "a_offset")
+# The columns of the extra loads' index and the current's velocity in w, read by the code that
+# dpexp.core.wiring adds for extra loads.
 I_P0, I_P1, I_X0, I_X1, I_W0, I_W1 = LOAD_INDEX.offsets("p0", "p1", "x0", "x1", "w0", "w1")
 WAVE_SUMS_SIZE, WAVE_SC_SIZE, HEADING_SIZE = WAVE_SUMS.size(), WAVE_SC.size(), HEADING.size()
 STATUS_OK, STATUS_DIVERGED = 0, 1
 
 
 @njit(cache=True, inline="always")
-def _rhs(x, dx, lv, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0, ld):
+def _rhs(x, dx, lv, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0, ld, ad):
     """Closed-loop x_dot into ``dx``.
 
     ``w`` is scratch (layout SCRATCH): after the call it holds tau and the load parts. ``x``, ``dx``:
     layout STATE; ``lv`` = (x's law state, dx's law state, x's nu, tau in w, the law's work vector):
     views made once per block; ``ld`` = (the extra loads' parameters, index (rows LOAD_INDEX), work
-    vector). ``cs_c`` holds cos, sin of the held eta_c[2] (sampled sensors; layout
-    HEADING); without them the law sees x itself. ``cs0`` = cos, sin of psi at the step's start and that
-    psi (:func:`_cos_sin`).
+    vector); ``ad`` = (the actuator stage's parameters, state size, work vector). ``cs_c`` holds cos,
+    sin of the held eta_c[2] (sampled sensors; layout HEADING); without them the law sees x itself.
+    ``cs0`` = cos, sin of psi at the step's start and that psi (:func:`cos_sin`).
     """
     x_law, dx_law, nu, tau, law_work = lv
     u, v, r = x[X_NU], x[X_NU + 1], x[X_NU + 2]
-    c, s = _cos_sin(x[X_ETA + 2], cs0)
+    c, s = cos_sin(x[X_ETA + 2], cs0)
     cc, sc = cs_c[H_COS], cs_c[H_SIN]
     if not sampled:
         for i in range(3):
             eta_c[i] = x[X_ETA + i]
         cc, sc = c, s
     law(lp, x_law, dx_law, law_work, eta_c, nu, cc, sc, eta_d, tau)
+    # @component actuator (dpexp.core.wiring calls a stage other than ideal here)
     environment_loads(pp, x, c, s, drift, w)
     # @component loads (dpexp.core.wiring calls the extra loads here, after the built-in ones)
     dx[X_ETA] = c * u - s * v
@@ -96,79 +97,18 @@ def _rhs(x, dx, lv, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0,
     dx[X_ETA + 2] = r
     for i in range(3):
         Di = P_D + 3 * i
-        w[W_F + i] = w[W_TAU + i] + w[W_D + i] - (pp[Di] * u + pp[Di + 1] * v + pp[Di + 2] * r)
+        w[W_F + i] = w[W_APPLIED + i] + w[W_D + i] - (pp[Di] * u + pp[Di + 1] * v + pp[Di + 2] * r)
     if fm[0].shape[0] > 0:  # fm = (idx, A, B, C): any fluid-memory pair
-        _memory(x, dx, w, c, s, pp, fm, X_LAW + x_law.shape[0])
+        memory(x, dx, w, c, s, pp, fm, X_LAW + x_law.shape[0])
     for i in range(3):
         Mi = P_MINV + 3 * i
         dx[X_NU + i] = pp[Mi] * w[W_F] + pp[Mi + 1] * w[W_F + 1] + pp[Mi + 2] * w[W_F + 2]
         dx[X_B + i] = -x[X_B + i] * pp[P_TINV + i] + pp[P_E + i] * w_b[i]
 
 
-@njit(cache=True, inline="always")
-def _cos_sin(psi, cs0):
-    """cos, sin of a stage's psi from those of the step's psi0 = cs0[H_PSI] (layout HEADING) by the angle
-    sum, with series for the increment d = psi - psi0 (|d| < 1e-2 rad: truncation below 1e-20); directly
-    otherwise."""
-    d = psi - cs0[H_PSI]
-    if abs(d) >= 1e-2:
-        return np.cos(psi), np.sin(psi)
-    d2 = d * d
-    cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0 - d2 / 40320.0)))
-    sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 / 5040.0)))
-    return cs0[H_COS] * cd - cs0[H_SIN] * sd, cs0[H_SIN] * cd + cs0[H_COS] * sd
-
-
-@njit(cache=True, inline="always")
-def _memory(x, dx, w, c, s, pp, fm, base):
-    """Fluid memory: mu_i = sum_j C_ij x_ij subtracted from the force sum, x_ij_dot = A_ij x_ij +
-    B_ij nu_r,j for the state-space fits (dpexp.core.problem.memory_arrays; rows of ``idx``: layout
-    MEMORY_PAIR), states from x[base] (STATE's memory)."""
-    idx, A, B, C = fm
-    nu_r0 = x[X_NU] - (c * pp[P_VC] + s * pp[P_VC + 1])
-    nu_r1 = x[X_NU + 1] - (-s * pp[P_VC] + c * pp[P_VC + 1])
-    for p in range(idx.shape[0]):
-        i, j, off = idx[p, M_I], idx[p, M_J], idx[p, M_OFF]
-        n, aoff = idx[p, M_ORDER], idx[p, M_AOFF]
-        u = nu_r0 if j == 0 else (nu_r1 if j == 1 else x[X_NU + 2])
-        mu = 0.0
-        for a in range(n):
-            mu += C[off + a] * x[base + off + a]
-            acc = B[off + a] * u
-            for b in range(n):
-                acc += A[aoff + a * n + b] * x[base + off + b]
-            dx[base + off + a] = acc
-        w[W_F + i] -= mu
-
-
-@njit(cache=True, inline="always")
-def _accumulate(acc, x, w, eta_d, band, t, dt):
-    """Rectangle-rule integrals of |e| and tau^2 (tau in w[W_TAU:]), and the last time outside the band
-    (layout ACC)."""
-    outside = False
-    for i in range(3):
-        e = x[X_ETA + i] - eta_d[i]
-        if i == 2:
-            e = wrap(e)
-        acc[A_ABS + i] += abs(e) * dt
-        acc[A_ENERGY + i] += w[W_TAU + i] * w[W_TAU + i] * dt
-        if abs(e) > band[i]:
-            outside = True
-    if outside:
-        acc[A_T_OUT] = t + dt
-        for i in range(3):
-            acc[A_ABS_OUT + i] = acc[A_ABS + i]
-
-
-@njit(cache=True, inline="always")
-def _stage(x, k, h, out):
-    for i in range(x.shape[0]):
-        out[i] = x[i] + h * k[i]
-
-
 @njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
 def run_block(k0, k1, n_steps, log_every, row0, dt, x, xf, acc, noise_s, noise_b, log, log_state, work,
-              wstate, wphase, plant, sens, lp, wlog, loads, eta_d, band, max_pos, max_vel):
+              wstate, wphase, plant, sens, lp, wlog, loads, act, eta_d, band, max_pos, max_vel):
     """Advance steps k0..k1-1 (and log t_{n_steps} when k1 == n_steps); returns (status, steps done).
 
     Sample k // log_every goes to row k // log_every - ``row0`` of ``log``/``log_state``: the whole run's
@@ -179,7 +119,8 @@ def run_block(k0, k1, n_steps, log_every, row0, dt, x, xf, acc, noise_s, noise_b
     in place; noise rows are the block's standard normal draws; ``log`` (columns LOG, its tail the law's
     work entries ``wlog``) and ``log_state`` (the law's state, whose width gives its size) are the run's
     preallocated logs; ``lp`` is the law's parameter vector; ``loads`` = (parameters, index (rows
-    LOAD_INDEX), logged work entries) of the extra loads (empty without). Every array is the caller's,
+    LOAD_INDEX), logged work entries) of the extra loads (empty without), ``act`` = (parameters, logged
+    work entries, [state size]) of the actuator stage. Every array is the caller's,
     so the loop works on borrowed views (dpexp.numerics.borrow).
     """
     x, xf, acc, noise_s, noise_b = borrow(x), borrow(xf), borrow(acc), borrow(noise_s), borrow(noise_b)
@@ -187,6 +128,8 @@ def run_block(k0, k1, n_steps, log_every, row0, dt, x, xf, acc, noise_s, noise_b
     lp, wlog, eta_d, band = borrow(lp), borrow(wlog), borrow(eta_d), borrow(band)
     ld = (borrow(loads[0]), borrow(loads[1]), v[R_DW])
     dlog = borrow(loads[2])
+    ad = (borrow(act[0]), borrow(act[2]), v[R_AW])
+    alog = borrow(act[1])
     pp = borrow(plant.pp)
     fm = (borrow(plant.fm_idx), borrow(plant.fm_A), borrow(plant.fm_B), borrow(plant.fm_C))
     wv = (borrow(plant.w_tab), borrow(plant.w_pos), borrow(plant.w_amp))
@@ -210,21 +153,21 @@ def run_block(k0, k1, n_steps, log_every, row0, dt, x, xf, acc, noise_s, noise_b
                noise_s, noise_b, sq)
         logging = k % log_every == 0
         row = log[k // log_every - row0] if logging else empty
-        _rhs(x, k1_, lv1, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0, ld)
+        _rhs(x, k1_, lv1, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0, ld, ad)
         if logging:
-            _log_state(row, log_state[k // log_every - row0], x, v, w, lw, wlog, ld, dlog)
+            _log_state(row, log_state[k // log_every - row0], x, v, w, lw, wlog, ld, dlog, ad, alog)
         if k == n_steps:
             break
-        _accumulate(acc, x, w, eta_d, band, k * dt, dt)
-        _stage(x, k1_, 0.5 * dt, xs)
-        _rhs(xs, k2_, lv2, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0, ld)
-        _stage(x, k2_, 0.5 * dt, xs)
-        _rhs(xs, k3_, lv3, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0, ld)
-        _stage(x, k3_, dt, xs)
-        _rhs(xs, k4_, lv4, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0, ld)
+        accumulate(acc, x, w, eta_d, band, k * dt, dt)
+        stage(x, k1_, 0.5 * dt, xs)
+        _rhs(xs, k2_, lv2, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0, ld, ad)
+        stage(x, k2_, 0.5 * dt, xs)
+        _rhs(xs, k3_, lv3, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0, ld, ad)
+        stage(x, k3_, dt, xs)
+        _rhs(xs, k4_, lv4, w, eta_c, cs_c, sampled, w_b, drift, pp, lp, eta_d, fm, cs0, ld, ad)
         for i in range(n):
             x[i] += dt / 6.0 * (k1_[i] + 2.0 * k2_[i] + 2.0 * k3_[i] + k4_[i])
-        if not _healthy(x, max_pos, max_vel):
+        if not healthy(x, max_pos, max_vel):
             return STATUS_DIVERGED, k + 1
     return STATUS_OK, last
 
@@ -246,15 +189,16 @@ def _sense(j, x, v, ws, wz, sc, wv, dh, newman, filt, xf, wave_on, sampled, nois
         meas[i] = x[X_ETA + i] + wave_on * wf[i] + (nstd[i] * noise_s[j, i] if sample else 0.0)
         w_b[i] = noise_b[j, i] * sq if sample else 0.0
     if sampled:
-        _filter(filt, xf, meas, eta_c, v[R_FNEW, :xf.shape[1]])
+        filter_step(filt, xf, meas, eta_c, v[R_FNEW, :xf.shape[1]])
         v[R_CS, H_COS], v[R_CS, H_SIN] = np.cos(eta_c[2]), np.sin(eta_c[2])
 
 
 @njit(cache=True, inline="always")
-def _log_state(row, state_row, x, v, w, lw, wlog, ld, dlog):
+def _log_state(row, state_row, x, v, w, lw, wlog, ld, dlog, ad, alog):
     """One log sample: the state, the measurement, what the law saw, tau and the loads (``w`` as the
     first RK4 stage left it), the law's logged work entries (indices ``wlog``), the extra loads' forces
-    and logged work entries (``dlog``; ``ld`` as in :func:`_rhs`), and the law's state."""
+    and logged work entries (``dlog``; ``ld`` as in :func:`_rhs`), the applied force and the actuator
+    stage's logged work entries (``alog``; none with the ideal stage), and the law's state."""
     for i in range(3):
         row[L_ETA + i] = x[X_ETA + i]
         row[L_NU + i] = x[X_NU + i]
@@ -277,37 +221,14 @@ def _log_state(row, state_row, x, v, w, lw, wlog, ld, dlog):
     n += 3 * ld[1].shape[0]
     for i in range(dlog.shape[0]):
         row[L_LAW + n + i] = ld[2][dlog[i]]
+    if W_APPLIED != W_TAU:  # a compile-time constant: a stage other than ideal
+        n += dlog.shape[0]
+        for i in range(3):
+            row[L_LAW + n + i] = w[W_APPLIED + i]
+        for i in range(alog.shape[0]):
+            row[L_LAW + n + 3 + i] = ad[2][alog[i]]
     for i in range(state_row.shape[0]):
         state_row[i] = x[X_LAW + i]
-
-
-@njit(cache=True, inline="always")
-def _filter(filt, xf, meas, out, new):
-    """One step of the discretised filter chain per channel: y = C x + D u, x <- A x + B u."""
-    Ad, Bd, Cd, Dd, _ = filt
-    n = xf.shape[1]
-    for i in range(3):
-        y = Dd[i] * meas[i]
-        for m in range(n):
-            y += Cd[i, m] * xf[i, m]
-            acc = Bd[i, m] * meas[i]
-            for q in range(n):
-                acc += Ad[i, m, q] * xf[i, q]
-            new[m] = acc
-        for m in range(n):
-            xf[i, m] = new[m]
-        out[i] = y
-
-
-@njit(cache=True, inline="always")
-def _healthy(x, max_pos, max_vel):
-    """Every state finite (x * 0 is 0 for a finite x, NaN otherwise: one vectorisable sum) and the
-    position and velocity within their limits."""
-    nan = 0.0
-    for i in range(x.shape[0]):
-        nan += x[i] * 0.0
-    return (nan == 0.0 and abs(x[X_ETA]) <= max_pos and abs(x[X_ETA + 1]) <= max_pos
-            and abs(x[X_NU]) <= max_vel and abs(x[X_NU + 1]) <= max_vel and abs(x[X_NU + 2]) <= max_vel)
 
 
 EXTRA_MODULES: tuple = ()  # the extra loads' modules (dpexp.core.wiring): none in this module
@@ -316,6 +237,6 @@ EXTRA_MODULES: tuple = ()  # the extra loads' modules (dpexp.core.wiring): none 
 
 # run_block inlines kernels from other files and every kernel reads dpexp.numerics.layout: the numba cache of
 # each compiled function here is keyed on all these sources (dpexp.numerics.jitcache).
-KERNEL_MODULES = (sys.modules[__name__], sys.modules[LAW_HOME], loads, kernels_waves, angles, borrow_module,
-                  layout_module, *EXTRA_MODULES)
+KERNEL_MODULES = (sys.modules[__name__], sys.modules[LAW_HOME], stepping, loads, kernels_waves, angles,
+                  borrow_module, layout_module, *EXTRA_MODULES)
 CACHE_KEYED = key_caches(sys.modules[__name__], KERNEL_MODULES)

@@ -1,4 +1,4 @@
-"""The components of a run packed for the loop: its control law and its extra loads
+"""The components of a run packed for the loop: its control law, its extra loads and its actuator stage
 (dpexp.numerics.component; chosen and packed by dpexp.config.components)."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from dpexp.config.components import logged_work, packed, packed_loads
+from dpexp.config.components import ACTUATORS, logged_work, packed, packed_actuator, packed_loads
 from dpexp.numerics.component import Component
 from dpexp.numerics.layout import LOAD_INDEX
 
@@ -77,3 +77,26 @@ def loads_problem(cfg: Any) -> Loads:
     idx = np.array(index, dtype=np.int64).reshape(-1, LOAD_INDEX.size())
     return Loads(tuple(names), tuple(comps), cat(params), idx, cat(x0), tuple(tails), w,
                  cat(wlog, np.int64), tuple(logged))
+
+
+class Actuator(NamedTuple):
+    """The run's actuator stage: its component, parameters, initial state, tail sizes, work size, the
+    work entries logged (indices) with their signal names, and whether it is the ideal stage (the loop
+    then applies tau itself)."""
+
+    component: Component
+    params: np.ndarray
+    x0: np.ndarray
+    tails: dict
+    work_size: int
+    wlog: np.ndarray
+    logged: tuple
+    ideal: bool
+
+
+def actuator_problem(cfg: Any) -> Actuator:
+    """The actuator stage of a validated config (``actuators``), packed for the loop."""
+    comp, params, x0, tails = packed_actuator(cfg)
+    sigs = logged_work(comp, cfg.actuators, tails)
+    return Actuator(comp, params, x0, tails, comp.WORK.size(**tails.get("WORK", {})),
+                    _indices(comp, sigs, tails), tuple(sigs), comp.spec == ACTUATORS["ideal"])

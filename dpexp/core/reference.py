@@ -17,7 +17,7 @@ import numpy as np
 
 from dpexp.config.schema import Config
 from dpexp.core import engine as eng
-from dpexp.core.parts import Law, Loads
+from dpexp.core.parts import Actuator, Law, Loads
 from dpexp.core.problem import filter_chain
 from dpexp.core.signals import named
 from dpexp.numerics.layout import ACC, LOAD_INDEX, LOG, STATE
@@ -37,6 +37,7 @@ class _Loop:
     vessel: Vessel
     law: Law  # packed as for the engine (dpexp.core.parts.law_problem); its numpy twin is called
     loads: Loads  # the extra loads, packed as for the engine; their numpy twins are called
+    actuator: Actuator  # the actuator stage, packed as for the engine; its numpy twin is called
     wind: tuple  # (speed, beta_towards, coefficients, AF, AL, sL, Loa)
     v_c: np.ndarray
     T_b: np.ndarray
@@ -47,7 +48,7 @@ class _Loop:
     tail: dict  # the sizes of STATE's tail fields (law, memory)
 
 
-def _loop(cfg: Config, law: Law, loads: Loads, memory=None) -> _Loop:
+def _loop(cfg: Config, law: Law, loads: Loads, actuator: Actuator, memory=None) -> _Loop:
     ship, sea = cfg.ship, cfg.sea
     w = ship.wind
     beta = wind_velocity_towards(sea.wind.speed, sea.wind.direction, sea.wind.convention)
@@ -57,8 +58,8 @@ def _loop(cfg: Config, law: Law, loads: Loads, memory=None) -> _Loop:
     T = np.array(b.T, float)
     pairs = dict(sorted(memory.pairs.items())) if memory is not None else {}
     tail = {"law": law.x0.shape[0], "memory": sum(a.shape[0] for a, _, _ in pairs.values()),
-            "loads": loads.x0.shape[0]}
-    return _Loop(Vessel(np.array(ship.M, float), np.array(ship.D, float)), law, loads, wind,
+            "loads": loads.x0.shape[0], "actuator": actuator.x0.shape[0]}
+    return _Loop(Vessel(np.array(ship.M, float), np.array(ship.D, float)), law, loads, actuator, wind,
                  current_velocity(sea.current.speed, sea.current.direction), T, noise_gain(std, T),
                  np.array(cfg.sim.eta_d) * DEG,
                  (ship.Lpp, ship.B, ship.T, ship.crossflow_cd) if ship.crossflow else None, pairs, tail)
@@ -73,6 +74,7 @@ def _rhs(lp: _Loop, x: np.ndarray, eta_law: np.ndarray, w_b: np.ndarray, drift: 
     e = eta_law.copy()
     lp.law.component.twin(lp.law.params, xs["law"].copy(), STATE.get(dx, "law", **lp.tail), work, e,
                           nu.copy(), np.cos(e[2]), np.sin(e[2]), lp.eta_d, tau)
+    applied, act_work = _actuate(lp, xs, dx, tau)
     speed = lp.wind[0]
     wind = wind_force(nu, eta[2], *lp.wind) if speed != 0.0 else np.zeros(3)
     nu_r = relative_velocity(nu, eta[2], lp.v_c)
@@ -89,11 +91,24 @@ def _rhs(lp: _Loop, x: np.ndarray, eta_law: np.ndarray, w_b: np.ndarray, drift: 
         mu[i] += (Cr @ xm)[0]
         dmem[off:off + n] = Ar @ xm + Br[:, 0] * nu_r[j]
         off += n
-    eta_dot, nu_dot = np.split(vessel_rhs(0.0, np.concatenate([eta, nu]), tau + d - mu, lp.vessel), 2)
+    eta_dot, nu_dot = np.split(vessel_rhs(0.0, np.concatenate([eta, nu]), applied + d - mu, lp.vessel), 2)
     STATE.put(dx, "eta", eta_dot)
     STATE.put(dx, "nu", nu_dot)
     STATE.put(dx, "b", bias_rhs(b, w_b, lp.T_b, lp.E_b))
-    return dx, (tau, work, d, bias, drift, wind, current, cross, forces, load_work)
+    return dx, (tau, work, d, bias, drift, wind, current, cross, forces, load_work, applied, act_work)
+
+
+def _actuate(lp: _Loop, xs: dict, dx: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The applied force and the stage's work vector: tau itself for the ideal stage, else its twin's
+    (its state derivative into ``dx``)."""
+    act = lp.actuator
+    work = np.zeros(act.work_size)
+    if act.ideal:
+        return tau, work
+    u, psi = np.zeros(3), xs["eta"][2]
+    act.component.twin(act.params, xs["actuator"].copy(), STATE.get(dx, "actuator", **lp.tail), work,
+                       tau.copy(), xs["nu"].copy(), np.cos(psi), np.sin(psi), u)
+    return u, work
 
 
 def _extra_loads(lp: _Loop, xs: dict, dx: np.ndarray, nu_c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -113,15 +128,18 @@ def _extra_loads(lp: _Loop, xs: dict, dx: np.ndarray, nu_c: np.ndarray) -> tuple
 
 def _log(row: np.ndarray, x, meas, eta_c, wf, parts, lp: _Loop) -> None:
     """One log row (columns LOG by signal name; its tail the law's logged work entries)."""
-    tau, work, d, bias, drift, wind, current, cross, forces, load_work = parts
+    tau, work, d, bias, drift, wind, current, cross, forces, load_work, applied, act_work = parts
+    act = [] if lp.actuator.ideal else [applied, act_work[lp.actuator.wlog]]
     xs = STATE.unpack(x, **lp.tail)
     signals = {"eta": xs["eta"], "nu": xs["nu"], "eta_measured": meas, "controller/eta": eta_c,
                "controller/nu": xs["nu"], "tau": tau, "disturbance": d,
                "disturbance_parts/bias": bias, "disturbance_parts/drift": drift,
                "disturbance_parts/wind": wind, "disturbance_parts/current": current,
                "disturbance_parts/crossflow": cross, "eta_wf": wf, "law": work[lp.law.wlog],
-               "loads": np.concatenate([forces.ravel(), load_work[lp.loads.wlog]])}
-    row[:] = LOG.pack(signals, complete=True, law=lp.law.wlog.size, loads=forces.size + lp.loads.wlog.size)
+               "loads": np.concatenate([forces.ravel(), load_work[lp.loads.wlog]]),
+               "actuator": np.concatenate([np.zeros(0), *act])}
+    row[:] = LOG.pack(signals, complete=True, law=lp.law.wlog.size, loads=forces.size + lp.loads.wlog.size,
+                      actuator=signals["actuator"].size)
 
 
 def _accumulate(acc, x, tau, eta_d, band, t, dt) -> None:
@@ -181,7 +199,7 @@ def integrate_reference(cfg: Config, field=None, memory=None) -> eng.Trajectory:
     from dpexp.core.problem import build_problem
 
     prob = build_problem(cfg, field, memory=memory)  # the run's scalars (steps, bands, x0) and packed law
-    lp = _loop(cfg, prob.law, prob.loads, memory)
+    lp = _loop(cfg, prob.law, prob.loads, prob.actuator, memory)
     dt, n_steps, every = prob.dt, prob.n_steps, prob.log_every
     filt, xf, std, wave_on, sampled = _sensors(cfg, prob, field is not None)
     n_log = n_steps // every + 1

@@ -5,7 +5,8 @@ The loop logs LOG's fixed fields (dpexp.numerics.layout.LOG: the state, the meas
 saw, tau and the loads), then the law's logged WORK entries (LOG's tail), and the law's whole state
 apart. :func:`named` turns those columns into arrays named as in run.h5; a law's signals are
 ``controller/<name>`` with the shapes and units its SIGNALS declare (dpexp.numerics.component); an extra
-load's force is ``disturbance_parts/<load>`` and its own signals ``loads/<load>/<name>``.
+load's force is ``disturbance_parts/<load>`` and its own signals ``loads/<load>/<name>``; an actuator stage
+other than ideal logs the applied force ``actuators/tau_applied`` and its own signals ``actuators/<name>``.
 """
 
 from __future__ import annotations
@@ -63,6 +64,15 @@ def named(problem, time: np.ndarray, log: np.ndarray, state: np.ndarray) -> dict
             width = lc.WORK.width(lc.SIGNALS[sig].field or sig, **lt.get("WORK", {}))
             out[f"loads/{name}/{sig}"] = _shaped(log[:, col:col + width], lc.SIGNALS[sig].shape)
             col += width
+    act = problem.actuator
+    if not act.ideal:
+        out["actuators/tau_applied"] = _shaped(log[:, col:col + 3], ())
+        col += 3
+        ac = act.component
+        for sig in act.logged:
+            width = ac.WORK.width(ac.SIGNALS[sig].field or sig, **act.tails.get("WORK", {}))
+            out[f"actuators/{sig}"] = _shaped(log[:, col:col + width], ac.SIGNALS[sig].shape)
+            col += width
     return out
 
 
@@ -86,4 +96,7 @@ def units(problem) -> dict[str, str]:
     for name, lc in zip(loads.names, loads.components, strict=True):
         out[f"disturbance_parts/{name}"] = "N, N, N m"
         out.update({f"loads/{name}/{sig}": s.units for sig, s in lc.SIGNALS.items()})
+    if not problem.actuator.ideal:
+        out["actuators/tau_applied"] = "N, N, N m"
+        out.update({f"actuators/{sig}": s.units for sig, s in problem.actuator.component.SIGNALS.items()})
     return out

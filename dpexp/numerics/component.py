@@ -31,6 +31,12 @@ with ``ROLE = "load"`` and ``load(p, x, dx, w, eta, nu, c, s, nu_c, f)`` instead
 d and logged as ``/disturbance_parts/NAME``; its SIGNALS (fields of WORK) are logged as
 ``/loads/NAME/SIGNAL``.
 
+An actuator stage (role ``actuator``; the config group ``actuators``) defines the same with
+``actuator(p, x, dx, w, tau, nu, c, s, u)``: from the law's commanded ``tau`` and the ship's velocity
+``nu`` (c, s = cos, sin of the heading), the generalized force ``u`` (N, N, N m) the actuators apply; its
+state (propeller speeds, azimuth angles) is integrated with the loop. ``u`` is logged as
+``/actuators/tau_applied``, its SIGNALS (fields of WORK) as ``/actuators/SIGNAL``.
+
 :func:`load_component` imports such a module from a dotted name (``dpexp.control.nn``) or from the path
 of a ``.py`` file (a user's own law, in their own folder), and checks the contract.
 This module imports numpy only: the config layer uses it.
@@ -58,6 +64,7 @@ from dpexp.numerics.layout import Layout
 ROLES = {
     "law": ("p", "x", "dx", "w", "eta", "nu", "c", "s", "eta_d", "tau"),
     "load": ("p", "x", "dx", "w", "eta", "nu", "c", "s", "nu_c", "f"),
+    "actuator": ("p", "x", "dx", "w", "tau", "nu", "c", "s", "u"),
 }
 
 
@@ -123,8 +130,9 @@ _LOADED: dict[tuple[str, str, str], Component] = {}
 
 
 def load_component(spec: str, role: str = "law", field: str = "controller.component") -> Component:
-    """The component of role ``role`` (``law`` or ``load``) named by ``spec``: a dotted module name, or
-    the path of a ``.py`` file (relative to the working directory); cached per module source and role.
+    """The component of role ``role`` (``law``, ``load`` or ``actuator``) named by ``spec``: a dotted
+    module name, or the path of a ``.py`` file (relative to the working directory); cached per module
+    source and role.
 
     Raises
     ------

@@ -161,15 +161,15 @@ PLANT = Layout(
 )
 
 # The closed-loop state x (dpexp.core.problem.build_problem): eta, nu, the earth-fixed bias b, then the
-# law's own state (its STATE layout, dpexp.numerics.component), the fluid-memory states and the extra
-# loads' states.
-STATE = Layout(("eta", 3), ("nu", 3), ("b", 3), tail=("law", "memory", "loads"))
+# law's own state (its STATE layout, dpexp.numerics.component), the fluid-memory states, the extra
+# loads' states and the actuator stage's state (last).
+STATE = Layout(("eta", 3), ("nu", 3), ("b", 3), tail=("law", "memory", "loads", "actuator"))
 
 # The scratch vector ``w`` of one right-hand side: tau, d, the force sum, the built-in parts of d (bias,
-# drift, wind, current, cross-flow), the current's body-frame velocity, then the extra loads' forces
-# (3 per load).
+# drift, wind, current, cross-flow), the current's body-frame velocity, the force the actuator stage
+# applies (not used by the ideal stage, which applies tau), then the extra loads' forces (3 per load).
 SCRATCH = Layout(("tau", 3), ("d", 3), ("force", 3), ("bias", 3), ("drift", 3), ("wind", 3), ("current", 3),
-                 ("crossflow", 3), ("nu_c", 3), tail=("loads",))
+                 ("crossflow", 3), ("nu_c", 3), ("tau_applied", 3), tail=("loads",))
 
 # The metric accumulators (every RK4 step): integral of |e|, its value at the last time outside the
 # band, integral of tau^2, and that time.
@@ -177,12 +177,13 @@ ACC = Layout(("abs_error", 3), ("abs_error_out", 3), ("energy", 3), ("t_out", 1)
 
 # The per-sample log (the law's state is logged apart, one row per sample): fixed fields are the run
 # file's signal names (dpexp.core.signals.UNITS gives their units); the tail holds the law's logged work
-# entries (its SIGNALS of WORK, in order), then the extra loads' forces and their logged work entries.
+# entries (its SIGNALS of WORK, in order), then the extra loads' forces and their logged work entries,
+# then (with a stage other than ideal) the applied force and the actuator stage's logged work entries.
 LOG = Layout(
     ("eta", 3), ("nu", 3), ("eta_measured", 3), ("controller/eta", 3), ("controller/nu", 3),
     ("tau", 3), ("disturbance", 3), ("disturbance_parts/bias", 3),
     ("disturbance_parts/drift", 3), ("disturbance_parts/wind", 3), ("disturbance_parts/current", 3),
-    ("disturbance_parts/crossflow", 3), ("eta_wf", 3), tail=("law", "loads"),
+    ("disturbance_parts/crossflow", 3), ("eta_wf", 3), tail=("law", "loads", "actuator"),
 )
 
 # cos, sin of a heading and the heading itself (the step's psi for the stage trigonometry; the held
@@ -190,11 +191,11 @@ LOG = Layout(
 HEADING = Layout(("cos", 1), ("sin", 1), ("psi", 1))
 
 # Rows of the per-run workspace (dpexp.core.engine.workspace): the RK4 slopes and stage, the scratch w,
-# the law's and the extra loads' work vectors, the held eta_c, measurement, wave motion, drift and bias
-# noise, cos and sin of eta_c, the wave sums, the filter's next state, the wave scalars, and the step's
-# HEADING.
-WORK = rows("k1", "k2", "k3", "k4", "stage", "scratch", "law_work", "load_work", "eta_c", "meas", "eta_wf",
-            "drift", "w_b", "heading_c", "wave_sums", "filter_new", "wave_sc", "heading0")
+# the law's, the extra loads' and the actuator stage's work vectors, the held eta_c, measurement, wave
+# motion, drift and bias noise, cos and sin of eta_c, the wave sums, the filter's next state, the wave
+# scalars, and the step's HEADING.
+WORK = rows("k1", "k2", "k3", "k4", "stage", "scratch", "law_work", "load_work", "actuator_work", "eta_c",
+            "meas", "eta_wf", "drift", "w_b", "heading_c", "wave_sums", "filter_new", "wave_sc", "heading0")
 
 # Columns of the wave table (K, Nh, ·) per component and heading: Re H, Im H (surge, sway, yaw), then the
 # mean drift coefficients.
