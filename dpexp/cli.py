@@ -169,6 +169,30 @@ def _interrupted() -> int:
     return faults.EXIT_INTERRUPTED
 
 
+def _check_command(cmd: str, rest: list[str], commands: dict) -> None:
+    """BadInputError for an unknown command; for ``run``, the output location checked before Hydra."""
+    if cmd not in commands:
+        known = ", ".join([*commands, "version"])
+        raise BadInputError(f"command: '{cmd}' is not known; allowed: {known}")
+    if cmd == "run" and not any(a.split("=")[0] in _NO_CHECK for a in rest):
+        from dpexp.apps.precheck import check_output
+
+        check_output(rest)
+
+
+def _failed(err: Exception) -> int:
+    """One line for an unexpected error, and its exit code: 2 for a Hydra or OmegaConf config error or an
+    OS error before anything started, 1 otherwise."""
+    from dpexp.io import faults
+
+    config_error = type(err).__module__.split(".")[0] in ("hydra", "omegaconf")
+    line = faults.config_line(err) if config_error else faults.fault_line(err)
+    print(f"dpexp: error: {line}", file=sys.stderr)
+    if config_error or (isinstance(err, OSError) and not faults.started()):
+        return faults.EXIT_UNUSABLE
+    return faults.EXIT_FAULT
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``dpexp`` console script. Exit codes: 0 success; 2 bad input or an output
     location that cannot be written before anything starts; 1 a fault during a run; 130 Ctrl-C.
@@ -192,13 +216,7 @@ def main(argv: list[str] | None = None) -> int:
 
             print(__version__)
             return 0
-        if cmd not in commands:
-            known = ", ".join([*commands, "version"])
-            raise BadInputError(f"command: '{cmd}' is not known; allowed: {known}")
-        if cmd == "run" and not any(a.split("=")[0] in _NO_CHECK for a in rest):
-            from dpexp.apps.precheck import check_output
-
-            check_output(rest)
+        _check_command(cmd, rest, commands)
         _INTERRUPTED.clear()
         if threading.current_thread() is threading.main_thread():
             handlers = (signal.signal(signal.SIGINT, _on_sigint), sys.unraisablehook)
@@ -213,12 +231,7 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as err:  # noqa: BLE001 - anything else: one line, never a traceback
         if debug:
             raise
-        config_error = type(err).__module__.split(".")[0] in ("hydra", "omegaconf")
-        line = faults.config_line(err) if config_error else faults.fault_line(err)
-        print(f"dpexp: error: {line}", file=sys.stderr)
-        if config_error or (isinstance(err, OSError) and not faults.started()):
-            return faults.EXIT_UNUSABLE
-        return faults.EXIT_FAULT
+        return _failed(err)
     finally:
         if handlers is not None:
             signal.signal(signal.SIGINT, handlers[0])

@@ -95,8 +95,9 @@ def _check_law(cfg: Config) -> None:
     for name, entry in cfg.loads.items():
         _user_numbers(entry, f"loads.{name}", getattr(load_of(name, entry).module, "RANGES", {}))
     _user_numbers(cfg.actuators, "actuators", getattr(actuator_of(cfg.actuators).module, "RANGES", {}))
-    try:
-        packed(cfg.controller, cfg.ship.M, cfg.ship.D, cfg.sim.dt)
+    try:  # a built-in law's sizes follow from its checked lengths; a user's pack is tried here
+        if comp.spec not in CONTROLLERS.values():
+            packed(cfg.controller, cfg.ship.M, cfg.ship.D, cfg.sim.dt)
         packed_loads(cfg)
         packed_actuator(cfg)
     except ComponentError as err:

@@ -52,6 +52,7 @@ import inspect
 import re
 import sys
 from collections.abc import Callable
+from functools import lru_cache
 from pathlib import Path
 from types import ModuleType
 from typing import Any, NamedTuple
@@ -127,6 +128,7 @@ class Component:
 
 
 _LOADED: dict[tuple[str, str, str], Component] = {}
+_IMPORTED: dict[str, tuple[ModuleType, str]] = {}  # dotted name -> (module, digest of its source)
 
 
 def load_component(spec: str, role: str = "law", field: str = "controller.component") -> Component:
@@ -152,6 +154,8 @@ def _import(spec: str, field: str) -> tuple[ModuleType, str]:
                              "dpexp.control.nn or the path of a .py file")
     if spec.endswith(".py"):
         return _import_file(Path(spec).expanduser(), field)
+    if spec in _IMPORTED:
+        return _IMPORTED[spec]
     if not re.fullmatch(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)*", spec):
         raise ComponentError(f"{field}: {spec!r} is not a module name; allowed: a dotted module name or "
                              "the path of a .py file")
@@ -162,11 +166,21 @@ def _import(spec: str, field: str) -> tuple[ModuleType, str]:
                              "or the path of a .py file") from None
     except Exception as err:  # noqa: BLE001 - a user module's own error, in one line
         raise ComponentError(f"{field}: importing {spec} failed: {type(err).__name__}: {err}") from None
-    return module, _digest(Path(module.__file__))
+    # an imported module is not reloaded when its file changes: its digest is that of the code loaded
+    _IMPORTED[spec] = module, _digest(Path(module.__file__))
+    return _IMPORTED[spec]
 
 
 def _digest(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+    """sha256 of a module's source, read again only when its size, mtime or inode change (a grid
+    validates and packs every point: this keeps it to one stat per point)."""
+    st = path.stat()
+    return _hashed(str(path), st.st_size, st.st_mtime_ns, st.st_ino)
+
+
+@lru_cache(maxsize=256)
+def _hashed(path: str, size: int, mtime_ns: int, inode: int) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def _import_file(path: Path, field: str) -> tuple[ModuleType, str]:
