@@ -111,6 +111,9 @@ def run_block(k0, k1, n_steps, log_every, row0, dt, x, xf, acc, noise_s, noise_b
               wstate, wphase, plant, sens, lp, wlog, loads, act, eta_d, band, max_pos, max_vel):
     """Advance steps k0..k1-1 (and log t_{n_steps} when k1 == n_steps); returns (status, steps done).
 
+    The kernel loop: longer than other functions by design, so one step reads top to bottom (sense, the
+    right-hand side at the four RK4 stages, log, accumulate, update, health check).
+
     Sample k // log_every goes to row k // log_every - ``row0`` of ``log``/``log_state``: the whole run's
     log with ``row0`` = 0, or a buffer of one block's samples (dpexp.core.engine's streamed runs).
 

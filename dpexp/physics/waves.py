@@ -128,6 +128,13 @@ class WaveComponents:
 
 
 def _cell_threshold(cutoff: str, hs: float, energy_limit: float, n_cells: int) -> float:
+    """The energy a cell needs to be kept (N = ``n_cells``, the grid cells):
+
+    * ``"mss"``: energy_limit * (4 Hs)^2 / N. This is MSS's test E / mean_energy >= limit with
+      mean_energy = (4 Hs)^2 / N: the sea's m0 is (Hs/4)^2, so the threshold is 256 times too high.
+    * ``"corrected"``: energy_limit * (Hs/4)^2 / N (limit relative to the true mean cell energy).
+    * ``"none"``: every cell is kept.
+    """
     if cutoff == "none":
         return -np.inf
     if cutoff == "mss":
@@ -137,20 +144,20 @@ def _cell_threshold(cutoff: str, hs: float, energy_limit: float, n_cells: int) -
     raise ValueError(f"cutoff must be 'mss', 'corrected' or 'none', not {cutoff!r}")
 
 
-def draw_components(
-    hs: float,
-    omega_p: float,
-    mean_direction: float,
-    rng: np.random.Generator,
-    n_freq: int = 20,
-    n_dir: int = 10,
-    spreading_s: int = 2,
-    spread: bool = True,
-    alpha: str | float = "mss",
-    gamma: float | None = None,
-    cutoff: Cutoff = "corrected",
-    energy_limit: float = 0.005,
-) -> WaveComponents:
+def _direction_cells(spread: bool, n_dir: int, spreading_s: int) -> tuple[float, np.ndarray, np.ndarray]:
+    """The direction cells of MSS's ``Wave_init.m``: width dpsi, centres relative to the mean direction,
+    and s(psi) dpsi; one cell (the mean, s dpsi = 1) for a sea without spreading."""
+    if not spread:
+        return np.pi, np.zeros(1), np.ones(1)
+    dpsi = np.pi / n_dir
+    rel = -np.pi / 2 + dpsi * (np.arange(n_dir) + 0.5)
+    return dpsi, rel, spreading(rel, spreading_s) * dpsi
+
+
+def draw_components(hs: float, omega_p: float, mean_direction: float, rng: np.random.Generator,
+                    n_freq: int = 20, n_dir: int = 10, spreading_s: int = 2, spread: bool = True,
+                    alpha: str | float = "mss", gamma: float | None = None, cutoff: Cutoff = "corrected",
+                    energy_limit: float = 0.005) -> WaveComponents:
     """Draw wave components the way MSS's ``Wave_init.m`` does (README physics).
 
     Grid: w_m = m dw (m = 1..n_freq), dw = 3 w_p / n_freq; n_dir direction cells of width
@@ -160,12 +167,7 @@ def draw_components(
     (frequency outer, direction inner) before the cut-off, in MSS's order: phases U(0, 2 pi), direction
     offsets dpsi (U - 1/2) (spread sea only), frequency offsets dw (U - 1/2).
 
-    Cut-off (N = number of grid cells): a cell is kept if E >= threshold with
-
-    * ``"mss"``: threshold = energy_limit * (4 Hs)^2 / N. This is MSS's test E / mean_energy >= limit with
-      mean_energy = (4 Hs)^2 / N: the sea's m0 is (Hs/4)^2, so the threshold is 256 times too high.
-    * ``"corrected"``: threshold = energy_limit * (Hs/4)^2 / N (limit relative to the true mean cell energy).
-    * ``"none"``: every cell is kept.
+    Cut-off: a cell is kept if E >= the threshold of :func:`_cell_threshold` (``cutoff``).
 
     Parameters
     ----------
@@ -179,12 +181,7 @@ def draw_components(
         return WaveComponents(e, e.copy(), e.copy(), e.copy(), e.copy())
     dw = 3.0 * omega_p / n_freq
     w_grid = dw * np.arange(1, n_freq + 1)
-    if spread:
-        dpsi = np.pi / n_dir
-        rel = -np.pi / 2 + dpsi * (np.arange(n_dir) + 0.5)
-        spr = spreading(rel, spreading_s) * dpsi
-    else:
-        dpsi, rel, spr = np.pi, np.zeros(1), np.ones(1)
+    dpsi, rel, spr = _direction_cells(spread, n_dir, spreading_s)
     n_cells = w_grid.size * rel.size
     phase = rng.random(n_cells) * 2.0 * np.pi
     d_off = dpsi * (rng.random(n_cells) - 0.5) * float(spread)
