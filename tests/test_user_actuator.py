@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from omegaconf import OmegaConf
 
 from dpexp.config.validation import ConfigError, validate
 
@@ -104,9 +105,11 @@ def test_bad_stage_values_are_one_line_errors(tmp_path, monkeypatch, override, p
     assert "\n" not in str(err.value)
 
 
-def test_an_unknown_stage_name_lists_the_allowed(tmp_path, monkeypatch):
+def test_an_empty_stage_component_and_an_unknown_stage_name_are_refused(tmp_path, monkeypatch):
     from dpexp.apps.api import compose
 
     monkeypatch.chdir(tmp_path)
-    with pytest.raises(ConfigError, match=r"actuators.name: 'nope' is not allowed; allowed: ideal"):
+    with pytest.raises(ConfigError, match=r"actuators.component: empty; allowed: a module such as"):
         validate(compose(["actuators.name=nope", "actuators.component="]))
+    with pytest.raises(ConfigError, match=r"actuators.name: 'nope' is not allowed; allowed: ideal"):
+        validate({**OmegaConf.to_container(compose([])), "actuators": {"name": "nope"}})

@@ -110,6 +110,8 @@ def test_prototype_and_compiled_law_agree(tmp_path, monkeypatch, capfd):
 
 BAD = {
     "missing file": (None, "controller.component: .*nowhere.py: cannot be read"),
+    "a directory": ("DIR", "controller.component: sub is a directory; allowed: the path of a .py file"),
+    "a text file": ("TXT", "controller.component: notes.txt is not a .py file; allowed: the path of a .py"),
     "syntax error": ("ROLE = 'law'\ndef law(:\n", r"controller.component: .*bad.py:2: SyntaxError"),
     "no ROLE": ("x = 1\n", "ROLE is None; allowed: ROLE = 'law'"),
     "raises on import": ("raise RuntimeError('boom')\n", "bad.py:1: RuntimeError: boom"),
@@ -120,7 +122,13 @@ BAD = {
 def test_bad_law_modules_are_one_line_errors(tmp_path, monkeypatch, case):
     source, pattern = BAD[case]
     spec = "nowhere.py"
-    if source is not None:
+    if source == "DIR":
+        (tmp_path / "sub").mkdir()
+        spec = "sub"
+    elif source == "TXT":
+        (tmp_path / "notes.txt").write_text("not a module\n")
+        spec = "notes.txt"
+    elif source is not None:
         (tmp_path / "bad.py").write_text(source)
         spec = "bad.py"
     from dpexp.apps.api import compose
@@ -129,6 +137,14 @@ def test_bad_law_modules_are_one_line_errors(tmp_path, monkeypatch, case):
     with pytest.raises(ConfigError) as err:
         validate(compose([f"controller.component={spec}"]))
     assert "\n" not in str(err.value) and re.search(pattern, str(err.value)), str(err.value)
+
+
+def test_an_empty_law_component_is_named(tmp_path, monkeypatch):
+    from dpexp.apps.api import compose
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ConfigError, match=r"^controller.component: empty; allowed: a module such as"):
+        validate(compose(["controller.component="]))
 
 
 def test_wrong_signature_and_pack_sizes(tmp_path, monkeypatch):
@@ -144,3 +160,22 @@ def test_wrong_signature_and_pack_sizes(tmp_path, monkeypatch):
     law.write_text(good.replace("return PARAMS.pack(", "return STATE.zeros(), PARAMS.pack("))
     with pytest.raises(ConfigError, match=r"controller.component: .*pack gave PARAMS of shape \(0,\)"):
         _config(tmp_path, monkeypatch)
+
+
+def test_an_edited_law_file_is_not_a_reuse(tmp_path, monkeypatch, capsys):
+    """A finished run records the sha256 of every component loaded from a file (its ``inputs``): after an
+    edit of the law module the same config is run again, not reused."""
+    from dpexp.apps.sweep import inputs_unchanged
+    from dpexp.physics.mss_file import file_sha256
+
+    files, _ = readme_blocks()
+    write_files(tmp_path, files)
+    monkeypatch.chdir(tmp_path)
+    law = tmp_path / "pd_law.py"
+    resolved = "controller:\n  name: pd\n  component: pd_law.py\nloads: {}\nship:\n  hydro_file: null\n"
+    stored = {str(law.resolve()): file_sha256(law)}
+    assert inputs_unchanged(stored, resolved)
+    law.write_text(law.read_text().replace("- p[KD + i] * nu[i]", "- 0.5 * p[KD + i] * nu[i]"))
+    assert not inputs_unchanged(stored, resolved)
+    assert "pd_law.py: its content changed since the earlier run" in capsys.readouterr().err
+    assert not inputs_unchanged({}, resolved)  # a run that did not record the law's source

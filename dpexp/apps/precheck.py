@@ -50,7 +50,8 @@ def _composition_error(err: Exception) -> str:
         from dpexp.config.validation import allowed_keys
 
         key = text.split("'")[1]
-        return f"{key}: unknown key; allowed: {', '.join(allowed_keys(key)) or 'see dpexp/conf'}"
+        hint = " (a load is added with +loads=NAME)" if key.split(".")[0] == "loads" else ""
+        return f"{key}: unknown key; allowed: {', '.join(allowed_keys(key)) or 'see dpexp/conf'}{hint}"
     return "; ".join(lines[:2]) or type(err).__name__
 
 

@@ -96,13 +96,19 @@ def hydro_db(path: str):
                           f"({type(err).__name__}: {str(err)[:160]})") from None
 
 
-def _inputs(ship) -> dict[str, str]:
+def _inputs(ship, prob: Problem | None = None) -> dict[str, str]:
     """The input files a run of ``ship`` read, path -> sha256 as loaded
-    (dpexp.physics.mss_file.input_hashes)."""
+    (dpexp.physics.mss_file.input_hashes), and the source of every component of ``prob`` loaded from a
+    user's file (law, loads, actuator stage): a rerun after an edit of one is not a reuse."""
     from dpexp.physics.mss_file import input_hashes
 
-    return input_hashes(hydro_db(ship.hydro_file), ship.hydro_file, ship.fluid_memory) if ship.hydro_file \
+    files = input_hashes(hydro_db(ship.hydro_file), ship.hydro_file, ship.fluid_memory) if ship.hydro_file \
         else {}
+    if prob is not None:
+        for comp in (prob.law.component, *prob.loads.components, prob.actuator.component):
+            if comp.spec.endswith(".py"):
+                files[str(comp.source.resolve())] = comp.digest
+    return files
 
 
 @lru_cache(maxsize=4)
@@ -169,7 +175,7 @@ def finish(cfg: Config, prob: Problem, traj: eng.Trajectory, resolved: str = "",
     attrs = {"wave_model": prob.wave_model, "controller": cfg.controller.name, "ship": cfg.ship.name,
              "sea": cfg.sea.name, "sensors": cfg.sensors.name, "steps": str(traj.steps),
              "M": json.dumps(cfg.ship.M), "D": json.dumps(cfg.ship.D),
-             "inputs": json.dumps(_inputs(cfg.ship), sort_keys=True)}
+             "inputs": json.dumps(_inputs(cfg.ship, prob), sort_keys=True)}
     return RunResult(signals(cfg, prob, traj.signals), units(prob), traj.status, metrics, resolved,
                      list(overrides or []), cfg.sim.seed, attrs)
 

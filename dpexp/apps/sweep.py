@@ -214,8 +214,9 @@ def inputs_unchanged(stored: dict[str, str], resolved: str) -> bool:
     per file version (dpexp.physics.mss_file.file_sha256): a grid's points hash a file once."""
     from dpexp.physics.mss_file import file_sha256, input_files
 
-    hydro_file, fluid_memory = _ship_inputs(resolved)
+    hydro_file, fluid_memory, components = _ship_inputs(resolved)
     expected = [str(f) for f in input_files(hydro_file, fluid_memory)] if hydro_file else []
+    expected += [str(Path(c).expanduser().resolve()) for c in components]
     for path in expected:
         try:
             same = path in stored and file_sha256(path) == stored[path]
@@ -232,15 +233,24 @@ def inputs_unchanged(stored: dict[str, str], resolved: str) -> bool:
 
 
 @functools.lru_cache(maxsize=256)
-def _ship_inputs(resolved: str) -> tuple[str | None, bool]:
-    """(ship.hydro_file, ship.fluid_memory) of a resolved config text."""
+def _ship_inputs(resolved: str) -> tuple[str | None, bool, tuple[str, ...]]:
+    """(ship.hydro_file, ship.fluid_memory, the components loaded from .py files) of a resolved config
+    text: controller.component, loads.*.component and actuators.component that name a file."""
     try:
-        ship = (yaml.load(resolved, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader)) or {}).get("ship")
-    except (yaml.YAMLError, AttributeError):
-        return None, False
+        cfg = yaml.load(resolved, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader)) or {}
+    except yaml.YAMLError:
+        return None, False, ()
+    if not isinstance(cfg, dict):
+        return None, False, ()
+    entries = [cfg.get("controller"), cfg.get("actuators")]
+    if isinstance(cfg.get("loads"), dict):
+        entries += list(cfg["loads"].values())
+    files = tuple(e["component"] for e in entries if isinstance(e, dict)
+                  and isinstance(e.get("component"), str) and e["component"].endswith(".py"))
+    ship = cfg.get("ship")
     if not isinstance(ship, dict):
-        return None, False
-    return ship.get("hydro_file") or None, bool(ship.get("fluid_memory"))
+        return None, False, files
+    return ship.get("hydro_file") or None, bool(ship.get("fluid_memory")), files
 
 
 def grid_points(cfg: DictConfig) -> list[tuple[list[str], dict]]:

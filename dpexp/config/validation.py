@@ -215,6 +215,9 @@ def _build_law(ctl: Any) -> Any:
                           f"got {show(ctl)}")
     name, spec = (_text(ctl[k], f"controller.{k}") if ctl.get(k) is not None else None
                   for k in ("name", "component"))
+    if spec is not None and not spec.strip():
+        raise ConfigError("controller.component: empty; allowed: a module such as dpexp.control.proposed_law "
+                          "or the path of a .py file")
     try:
         comp = load_component(law_spec(name, spec))
     except ComponentError as err:
@@ -229,6 +232,9 @@ def _build_actuators(node: Any) -> Any:
                           f"{show(node)}")
     name, spec = (_text(node[k], f"actuators.{k}") if node.get(k) is not None else None
                   for k in ("name", "component"))
+    if spec is not None and not spec.strip():
+        raise ConfigError("actuators.component: empty; allowed: a module such as "
+                          "dpexp.physics.ideal_actuator or the path of a .py file")
     if not spec and name not in ACTUATORS:
         raise ConfigError(f"actuators.name: {show(name)} is not allowed; allowed: {', '.join(ACTUATORS)}, "
                           "or a stage of your own named by actuators.component")
@@ -272,7 +278,7 @@ def allowed_keys(path: str, controller: str = "proposed") -> list[str]:
     law's)."""
     parts = path.split(".")[:-1]
     if not parts:
-        return [*GROUPS, "controller", *OPTIONAL_GROUPS]
+        return [*GROUPS, "controller", *OPTIONAL_GROUPS, "loads", "actuators"]
     spec = CONTROLLERS.get(controller, CONTROLLERS["proposed"]) if isinstance(controller, str) \
         else CONTROLLERS["proposed"]
     law = load_component(spec).schema

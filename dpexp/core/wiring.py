@@ -12,7 +12,7 @@ created atomically and never rewritten (a new modification time would void numba
 number of processes can share the folder.
 
 A law or load given as a plain numpy function runs through a small compiled wrapper that calls it in numba's
-object mode: the prototyping path, about 100 times slower than a compiled law.
+object mode: the prototyping path, where every call goes through Python.
 
 The folder is ``$DPEXP_CACHE_DIR/wiring`` if that is set, else ``$XDG_CACHE_HOME/dpexp/wiring`` (by
 default ``~/.cache/dpexp/wiring``).
@@ -73,7 +73,7 @@ def loop_for(law: Component, loads: Sequence[Component] = (),
         if comp.prototype and comp.home not in _NOTED:
             _NOTED.add(comp.home)
             print(f"dpexp: note: {comp.spec}: {comp.role} is a plain numpy function, run through numba's "
-                  "object mode (the prototyping path, about 100 times slower); decorate it with "
+                  "object mode (the prototyping path: every call goes through Python); decorate it with "
                   "@numba.njit(cache=True) when it works", file=sys.stderr)
     source = _source(law, loads, stage)
     name = "dpexp_wiring_" + hashlib.sha256(source.encode()).hexdigest()[:20]

@@ -154,6 +154,10 @@ def _import(spec: str, field: str) -> tuple[ModuleType, str]:
                              "dpexp.control.nn or the path of a .py file")
     if spec.endswith(".py"):
         return _import_file(Path(spec).expanduser(), field)
+    if "/" in spec or Path(spec).exists():
+        what = "a directory" if Path(spec).is_dir() else "not a .py file"
+        raise ComponentError(f"{field}: {spec} is {what}; allowed: the path of a .py file or a dotted module "
+                             "name importable from PYTHONPATH")
     if spec in _IMPORTED:
         return _IMPORTED[spec]
     if not re.fullmatch(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)*", spec):
@@ -162,8 +166,8 @@ def _import(spec: str, field: str) -> tuple[ModuleType, str]:
     try:
         module = importlib.import_module(spec)
     except ImportError as err:
-        raise ComponentError(f"{field}: cannot import {spec} ({err}); allowed: an importable module "
-                             "or the path of a .py file") from None
+        raise ComponentError(f"{field}: cannot import {spec} ({err}); allowed: a module importable from "
+                             "PYTHONPATH or the path of a .py file") from None
     except Exception as err:  # noqa: BLE001 - a user module's own error, in one line
         raise ComponentError(f"{field}: importing {spec} failed: {type(err).__name__}: {err}") from None
     # an imported module is not reloaded when its file changes: its digest is that of the code loaded
