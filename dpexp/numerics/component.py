@@ -154,9 +154,9 @@ def _import(spec: str, field: str) -> tuple[ModuleType, str]:
                              "dpexp.control.nn or the path of a .py file")
     if spec.endswith(".py"):
         return _import_file(Path(spec).expanduser(), field)
-    if "/" in spec or Path(spec).exists():
-        what = "a directory" if Path(spec).is_dir() else "not a .py file"
-        raise ComponentError(f"{field}: {spec} is {what}; allowed: the path of a .py file or a dotted module "
+    kind = _path_kind(spec)
+    if kind:
+        raise ComponentError(f"{field}: {spec} is {kind}; allowed: the path of a .py file or a dotted module "
                              "name importable from PYTHONPATH")
     if spec in _IMPORTED:
         return _IMPORTED[spec]
@@ -173,6 +173,17 @@ def _import(spec: str, field: str) -> tuple[ModuleType, str]:
     # an imported module is not reloaded when its file changes: its digest is that of the code loaded
     _IMPORTED[spec] = module, _digest(Path(module.__file__))
     return _IMPORTED[spec]
+
+
+def _path_kind(spec: str) -> str:
+    """'a directory' or 'not a .py file' for a spec that names a path, else '' (a module name)."""
+    try:
+        exists, is_dir = Path(spec).exists(), Path(spec).is_dir()
+    except (OSError, ValueError):  # a name too long for the file system, a NUL, ...
+        exists = is_dir = False
+    if is_dir:
+        return "a directory"
+    return "not a .py file" if exists or "/" in spec else ""
 
 
 def _digest(path: Path) -> str:
