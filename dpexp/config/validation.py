@@ -17,7 +17,7 @@ from typing import Any, Union, get_args, get_origin, get_type_hints
 from omegaconf import MISSING, DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from dpexp.config.components import ACTUATORS, CONTROLLERS, law_spec
+from dpexp.config.components import ACTUATORS, CONTROLLERS
 from dpexp.config.schema import GROUPS, OPTIONAL_GROUPS, RANGES, Config, Range
 from dpexp.numerics.component import ComponentError, load_component
 
@@ -197,9 +197,9 @@ def validate(cfg: DictConfig | dict) -> Config:
         if group not in cfg:
             raise ConfigError(f"{group}: missing config group")
         parts[group] = _build(cfg[group], schema, group)
-    parts["controller"] = _build_law(cfg.get("controller"))
+    parts["controller"] = _build_entry(cfg.get("controller"), "controller")
     parts["loads"] = _build_loads(cfg.get("loads"))
-    parts["actuators"] = _build_actuators(cfg.get("actuators", {"name": "ideal"}))
+    parts["actuators"] = _build_entry(cfg.get("actuators", {"name": "ideal"}), "actuators")
     for group, schema in OPTIONAL_GROUPS.items():
         if cfg.get(group) is not None:
             parts[group] = _build(cfg[group], schema, group)
@@ -208,41 +208,30 @@ def validate(cfg: DictConfig | dict) -> Config:
     return typed
 
 
-def _build_law(ctl: Any) -> Any:
-    """The controller entry as the schema of its law's component (dpexp.config.components), or ConfigError."""
-    if not isinstance(ctl, dict):
-        raise ConfigError(f"controller: expected a mapping with keys name, component and the law's own, "
-                          f"got {show(ctl)}")
-    name, spec = (_text(ctl[k], f"controller.{k}") if ctl.get(k) is not None else None
-                  for k in ("name", "component"))
-    if spec is not None and not spec.strip():
-        raise ConfigError("controller.component: empty; allowed: a module such as dpexp.control.proposed_law "
-                          "or the path of a .py file")
-    try:
-        comp = load_component(law_spec(name, spec))
-    except ComponentError as err:
-        raise ConfigError(str(err)) from None
-    return _build(ctl, comp.schema, "controller")
+ROLE_GROUPS = {"controller": ("law", CONTROLLERS), "actuators": ("actuator", ACTUATORS)}
 
 
-def _build_actuators(node: Any) -> Any:
-    """The actuators entry as the schema of its stage's component (default: ideal), or ConfigError."""
+def _build_entry(node: Any, group: str) -> Any:
+    """A ``controller`` or ``actuators`` entry as the schema of the component it names (its
+    ``component``, else the built-in option ``name``), or ConfigError."""
+    role, builtins = ROLE_GROUPS[group]
     if not isinstance(node, dict):
-        raise ConfigError(f"actuators: expected a mapping with keys name, component and the stage's own, got "
-                          f"{show(node)}")
-    name, spec = (_text(node[k], f"actuators.{k}") if node.get(k) is not None else None
+        raise ConfigError(f"{group}: expected a mapping with keys name, component and the {role}'s own, "
+                          f"got {show(node)}")
+    name, spec = (_text(node[k], f"{group}.{k}") if node.get(k) is not None else None
                   for k in ("name", "component"))
     if spec is not None and not spec.strip():
-        raise ConfigError("actuators.component: empty; allowed: a module such as "
-                          "dpexp.physics.ideal_actuator or the path of a .py file")
-    if not spec and name not in ACTUATORS:
-        raise ConfigError(f"actuators.name: {show(name)} is not allowed; allowed: {', '.join(ACTUATORS)}, "
-                          "or a stage of your own named by actuators.component")
+        example = next(iter(builtins.values()))
+        raise ConfigError(f"{group}.component: empty; allowed: a module such as {example} or the path of a "
+                          ".py file")
+    if not spec and name not in builtins:
+        raise ConfigError(f"{group}.name: {show(name)} is not allowed; allowed: {', '.join(builtins)}, or a "
+                          f"{role} of your own named by {group}.component (README, 'Your own control law')")
     try:
-        comp = load_component(spec or ACTUATORS[name], "actuator", "actuators.component")
+        comp = load_component(spec or builtins[name], role, f"{group}.component")
     except ComponentError as err:
         raise ConfigError(str(err)) from None
-    return _build(node, comp.schema, "actuators")
+    return _build(node, comp.schema, group)
 
 
 BUILT_IN_PARTS = ("bias", "drift", "wind", "current", "crossflow")  # the d parts of dpexp.physics.loads
