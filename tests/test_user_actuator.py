@@ -113,3 +113,19 @@ def test_an_empty_stage_component_and_an_unknown_stage_name_are_refused(tmp_path
         validate(compose(["actuators.name=nope", "actuators.component="]))
     with pytest.raises(ConfigError, match=r"actuators.name: 'nope' is not allowed; allowed: ideal"):
         validate({**OmegaConf.to_container(compose([])), "actuators": {"name": "nope"}})
+
+
+def test_the_budget_counts_the_log_columns_the_engine_allocates(tmp_path, monkeypatch):
+    """dpexp.config.budget sizes a run's log from the config alone (dpexp.config.components.log_columns):
+    it must equal what the engine allocates, for the built-in laws and with a stage of a user's own."""
+    from dpexp.apps.api import compose
+    from dpexp.apps.runner import prepare
+    from dpexp.config.components import log_columns
+    from dpexp.numerics.layout import LOG
+
+    _folder(tmp_path, monkeypatch)
+    for extra in (["controller=proposed"], ["controller=baseline"], ["controller=open_loop"],
+                  ["actuators=lagged"], ["actuators=lagged", "controller=open_loop"]):
+        cfg = validate(compose(["sim.duration=1", *extra]))
+        _, prob = prepare(cfg)
+        assert LOG.fixed + log_columns(cfg) == prob.log_size + prob.law.x0.size, extra

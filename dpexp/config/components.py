@@ -100,25 +100,27 @@ def packed_loads(cfg: Any) -> list[tuple[str, Component, Any, np.ndarray, np.nda
     return out
 
 
-def logged_work(comp: Component, entry: Any, tails: dict) -> list[str]:
+def logged_work(comp: Component, entry: Any) -> list[str]:
     """The names of a component's SIGNALS of its WORK vector that ``entry`` produces, in order."""
     absent = comp.absent(entry)
     return [name for name, sig in comp.SIGNALS.items() if sig.of == "work" and name not in absent]
 
 
+def _work_columns(comp: Component, entry: Any, tails: dict) -> int:
+    """How many log columns a component's logged WORK signals take."""
+    wt = tails.get("WORK", {})
+    return sum(comp.WORK.width(comp.SIGNALS[s].field or s, **wt) for s in logged_work(comp, entry))
+
+
 def log_columns(cfg: Any) -> int:
     """Columns of a run's log beyond LOG's fixed fields and the time: the law's logged work entries and
-    state, and each extra load's force and logged work entries."""
+    state, each extra load's force and logged work entries, and (a stage other than ideal) the applied
+    force and the actuator stage's logged work entries."""
     comp, _, x0, tails = packed(cfg.controller, cfg.ship.M, cfg.ship.D, cfg.sim.dt)
-    wt = tails.get("WORK", {})
-    n = x0.shape[0] + sum(comp.WORK.width(comp.SIGNALS[s].field or s, **wt)
-                          for s in logged_work(comp, cfg.controller, tails))
+    n = x0.shape[0] + _work_columns(comp, cfg.controller, tails)
     for _, lc, entry, _, _, lt in packed_loads(cfg):
-        lw = lt.get("WORK", {})
-        n += 3 + sum(lc.WORK.width(lc.SIGNALS[s].field or s, **lw) for s in logged_work(lc, entry, lt))
+        n += 3 + _work_columns(lc, entry, lt)
     ac, _, _, at = packed_actuator(cfg)
     if ac.spec != ACTUATORS["ideal"]:
-        aw = at.get("WORK", {})
-        n += 3 + sum(ac.WORK.width(ac.SIGNALS[s].field or s, **aw)
-                     for s in logged_work(ac, cfg.actuators, at))
+        n += 3 + _work_columns(ac, cfg.actuators, at)
     return n

@@ -54,7 +54,7 @@ def law_problem(cfg: Any) -> Law:
     component's ``pack``, sizes checked) and the work entries it logs."""
     comp, params, x0, tails = packed(cfg.controller, cfg.ship.M, cfg.ship.D, cfg.sim.dt)
     present = tuple(name for name in comp.SIGNALS if name not in comp.absent(cfg.controller))
-    wlog = _indices(comp, logged_work(comp, cfg.controller, tails), tails)
+    wlog = _indices(comp, logged_work(comp, cfg.controller), tails)
     return Law(comp, params, x0, tails, comp.WORK.size(**tails.get("WORK", {})), present, wlog)
 
 
@@ -66,7 +66,7 @@ def loads_problem(cfg: Any) -> Loads:
         size = comp.WORK.size(**lt.get("WORK", {}))
         row = LOAD_INDEX.pack({"p0": p, "p1": p + lp.size, "x0": x, "x1": x + lx.size, "w0": w,
                                "w1": w + size})
-        sigs = logged_work(comp, entry, lt)
+        sigs = logged_work(comp, entry)
         names.append(name), comps.append(comp), params.append(lp), index.append(row), x0.append(lx)
         tails.append(lt), wlog.append(_indices(comp, sigs, lt, w)), logged.append(tuple(sigs))
         p, x, w = p + lp.size, x + lx.size, w + size
@@ -97,6 +97,6 @@ class Actuator(NamedTuple):
 def actuator_problem(cfg: Any) -> Actuator:
     """The actuator stage of a validated config (``actuators``), packed for the loop."""
     comp, params, x0, tails = packed_actuator(cfg)
-    sigs = logged_work(comp, cfg.actuators, tails)
+    sigs = logged_work(comp, cfg.actuators)
     return Actuator(comp, params, x0, tails, comp.WORK.size(**tails.get("WORK", {})),
                     _indices(comp, sigs, tails), tuple(sigs), comp.spec == ACTUATORS["ideal"])
