@@ -25,7 +25,7 @@ def test_cli_run_writes_a_complete_run_file(tmp_path):
     with h5py.File(run_dir / "run.h5") as f:
         for name in DATASETS:
             assert name in f, name
-            assert f[name].attrs["units"], name
+            assert f[name].attrs.get("units") or len(f[name].attrs["component_units"]), name
         for key in ("schema_version", "dpexp_version", "config", "overrides", "seed", "status", "created"):
             assert key in f.attrs, key
         assert f.attrs["status"] == "ok"

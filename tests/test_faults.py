@@ -193,10 +193,11 @@ import numpy as np
 from dpexp.io import h5writer
 from dpexp.io.store import RunResult, write_run
 h5writer._FALLOCATE = None  # no reservation: the disk fills inside HDF5's own writes
-mnt = Path(sys.argv[1])
-sig = {"time": np.arange(20000.0), "eta": np.ones((20000, 3)), "nu": np.ones((20000, 3))}
+mnt, compression = Path(sys.argv[1]), sys.argv[2]
+noise = np.random.default_rng(0).normal(size=(20000, 3))  # stays raw; time and eta are compressed (gzip)
+sig = {"time": np.arange(20000.0), "eta": np.ones((20000, 3)), "nu": noise}
 result = RunResult(sig, {}, "ok", {"a": 1.0}, "c: 1\\n" * 300, [], 1, {})
-size = write_run(mnt / "r" / "run.h5", result).stat().st_size
+size = write_run(mnt / "r" / "run.h5", result, compression).stat().st_size
 outcomes, errors = set(), []
 for leave in [*range(4096, size, size // 12), *range(size - 24000, size + 8192, 1999)]:
     for p in [mnt / "filler", mnt / "r" / "run.h5"]:
@@ -204,7 +205,7 @@ for leave in [*range(4096, size, size // 12), *range(size - 24000, size + 8192, 
     st = os.statvfs(mnt)
     (mnt / "filler").write_bytes(bytes(max(0, st.f_bavail * st.f_frsize - leave)))
     try:
-        write_run(mnt / "r" / "run.h5", result)
+        write_run(mnt / "r" / "run.h5", result, compression)
         outcomes.add("ok")
     except OSError as err:
         outcomes.add(str(err.errno))
@@ -214,10 +215,11 @@ print(sorted(outcomes))
 """
 
 
-def test_a_disk_filling_inside_hdf5_never_crashes_the_process(tiny):
+@pytest.mark.parametrize("compression", ["none", "gzip"])
+def test_a_disk_filling_inside_hdf5_never_crashes_the_process(tiny, compression):
     """Before the fix, HDF5's exit handler crashed the process (exit 139) after such a failure."""
-    out = subprocess.run([sys.executable, "-c", HDF5_FAULTS, str(tiny)], capture_output=True, text=True,
-                         timeout=300)
+    out = subprocess.run([sys.executable, "-c", HDF5_FAULTS, str(tiny), compression], capture_output=True,
+                         text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip() == "['28', 'ok']"
 

@@ -13,13 +13,14 @@ def sample() -> RunResult:
                      {"settling_time": float("nan"), "iae_north": 2.0}, "a: 1\n", ["x=1"], 7, {"ship": "s"})
 
 
-@pytest.mark.parametrize("compression", ["none", "gzip"])
+@pytest.mark.parametrize("compression", ["none", "gzip", "lzf"])
 def test_round_trip(tmp_path, compression):
     res = sample()
     res.signals["big"] = np.arange(9000.0).reshape(3000, 3)
     path = write_run(tmp_path / "run.h5", res, compression)
     with h5py.File(path) as f:
-        assert f["big"].compression == (None if compression == "none" else "gzip")
+        assert f["big"].compression == (None if compression == "none" else compression)
+        assert f["big"].shuffle == (compression != "none")
     back = load_run(path)
     for key, value in res.signals.items():
         np.testing.assert_array_equal(back[key], value)
@@ -37,6 +38,13 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path):
         write_run(path, bad)
     assert load_run(path).status == "ok"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.h5"]
+
+
+def test_the_default_is_gzip(tmp_path):
+    res = sample()
+    res.signals["big"] = np.arange(9000.0).reshape(3000, 3)
+    with h5py.File(write_run(tmp_path / "run.h5", res)) as f:
+        assert f["big"].compression == "gzip" and f["big"].shuffle and f["time"].compression is None
 
 
 def test_other_schema_versions_are_refused(tmp_path):

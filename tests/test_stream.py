@@ -39,6 +39,14 @@ def test_the_sink_sees_every_sample_once_in_bounded_blocks(log_dt):
     np.testing.assert_array_equal(streamed.acc, whole.acc)
 
 
+def _plain(attrs, skip) -> dict:
+    return {k: (list(v) if isinstance(v, np.ndarray) else v) for k, v in attrs.items() if k not in skip}
+
+
+def _dims(ds) -> list:
+    return [list(d.keys()) for d in ds.dims]
+
+
 def _files_equal(a, b):
     with h5py.File(a) as fa, h5py.File(b) as fb:
         names = []
@@ -49,7 +57,10 @@ def _files_equal(a, b):
         for name in names:
             if isinstance(fa[name], h5py.Dataset):
                 np.testing.assert_array_equal(fa[name][()], fb[name][()], err_msg=name)
-            assert dict(fa[name].attrs) == dict(fb[name].attrs) or name == "metrics"
+            refs = ("DIMENSION_LIST", "REFERENCE_LIST")  # object references: compared as scale names
+            assert _plain(fa[name].attrs, refs) == _plain(fb[name].attrs, refs) or name == "metrics"
+            if isinstance(fa[name], h5py.Dataset):
+                assert _dims(fa[name]) == _dims(fb[name]), name
         ra, rb = dict(fa.attrs), dict(fb.attrs)
         ra.pop("created"), rb.pop("created")
         assert ra == rb

@@ -19,7 +19,7 @@ from dpexp.core.metrics import UNITS as METRIC_UNITS
 from dpexp.core.metrics import compute_metrics
 from dpexp.core.problem import Problem, build_problem
 from dpexp.core.signals import constants, units
-from dpexp.io.store import RunResult, config_text, write_metrics, write_run
+from dpexp.io.store import DEFAULT_COMPRESSION, RunResult, config_text, write_metrics, write_run
 from dpexp.numerics.layout import STATE
 
 
@@ -127,12 +127,13 @@ def _load_hydro(path: str, key: tuple, abc_key: tuple | None):
 
 def signals(cfg: Config, prob: Problem, named: dict) -> dict[str, np.ndarray]:
     """The signals a run writes: the engine's named signals (dpexp.core.signals) less the parts the run
-    does not model, the law's constants and the wave components."""
+    does not model, the law's constants, the ship's M and D (3x3) and the wave components."""
     absent = {"disturbance_parts/bias": not cfg.sea.bias.enabled,
               "disturbance_parts/drift": prob.waves is None, "eta_wf": prob.waves is None,
               "disturbance_parts/crossflow": not cfg.ship.crossflow}
     sig = {name: data for name, data in named.items() if not absent.get(name, False)}
     sig.update(constants(prob))
+    sig["ship/M"], sig["ship/D"] = np.asarray(cfg.ship.M, dtype=float), np.asarray(cfg.ship.D, dtype=float)
     if prob.waves is not None:
         c = prob.waves.components
         for name in ("omega", "direction", "amplitude", "phase"):
@@ -183,8 +184,9 @@ def finish(cfg: Config, prob: Problem, traj: eng.Trajectory, resolved: str = "",
              "sea": cfg.sea.name, "sensors": cfg.sensors.name, "steps": str(traj.steps),
              "M": json.dumps(cfg.ship.M), "D": json.dumps(cfg.ship.D),
              "inputs": json.dumps(_inputs(cfg.ship, prob), sort_keys=True)}
-    return RunResult(signals(cfg, prob, traj.signals), units(prob), traj.status, metrics, resolved,
-                     list(overrides or []), cfg.sim.seed, attrs)
+    sig = signals(cfg, prob, traj.signals)
+    return RunResult(sig, units(prob), traj.status, metrics, resolved, list(overrides or []), cfg.sim.seed,
+                     attrs, [name for name in sig if name not in traj.signals])
 
 
 def actuator_metrics(prob: Problem, traj: eng.Trajectory) -> dict[str, float]:
@@ -224,7 +226,7 @@ def simulate_config(cfg: Config, resolved: str = "", overrides: list[str] | None
     return finish(cfg, prob, traj, resolved, overrides)
 
 
-def write_result(run_dir: Path, result: RunResult, compression: str = "none") -> None:
+def write_result(run_dir: Path, result: RunResult, compression: str = DEFAULT_COMPRESSION) -> None:
     """run.h5 and metrics.json of one run (both atomic). If metrics.json cannot be written, the run.h5
     just written is removed again, so a run is either whole or not there; the error is raised."""
     write_run(run_dir / "run.h5", result, compression)

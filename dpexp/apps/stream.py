@@ -23,8 +23,9 @@ from dpexp.config.schema import Config
 from dpexp.core import engine as eng
 from dpexp.core.signals import units
 from dpexp.io.atomic import atomic_write
-from dpexp.io.h5writer import abandon, reserve
-from dpexp.io.store import RunResult, root_attributes
+from dpexp.io.h5writer import Filters, abandon, attach_scales, reserve
+from dpexp.io.store import RunResult, filters, metric_units, root_attributes
+from dpexp.io.variables import describe, scales, variables
 
 CHUNK_ROWS = 1024  # samples per HDF5 chunk of a streamed dataset
 
@@ -33,8 +34,12 @@ class _Appender:
     """Appends each block's named time series (dpexp.core.signals, as dpexp.apps.runner.signals keeps
     them) to the open file."""
 
-    def __init__(self, f: h5py.File, cfg: Config, prob, gzip: bool):
-        self.f, self.cfg, self.prob, self.gzip = f, cfg, prob, gzip
+    def __init__(self, f: h5py.File, cfg: Config, prob, how: Filters):
+        self.f, self.cfg, self.prob = f, cfg, prob
+        self.how = replace(how, min_bytes=0)  # a dataset is compressed if its first block's sample pays
+        self.filters = {} if how.method == "none" else {
+            "compression": how.method, "shuffle": how.shuffle,
+            **({"compression_opts": how.level} if how.method == "gzip" else {})}
         self.units = units(prob)
         self.names: set[str] = set()
         act = prob.actuator
@@ -55,11 +60,11 @@ class _Appender:
     def _append(self, name: str, data: np.ndarray) -> None:
         if name not in self.names:
             rest = data.shape[1:]
-            gzip = {"compression": "gzip", "compression_opts": 4, "shuffle": True} \
-                if self.gzip and data.ndim >= 2 else {}
             ds = self.f.create_dataset(name, shape=(0, *rest), maxshape=(None, *rest), dtype=data.dtype,
-                                       chunks=(CHUNK_ROWS, *rest), **gzip)
-            ds.attrs["units"] = self.units.get(name, "")
+                                       chunks=(CHUNK_ROWS, *rest),
+                                       **(self.filters if self.how.applies(data) else {}))
+            for key, value in describe(name, data.shape, self.units.get(name, ""), True).attrs.items():
+                ds.attrs[key] = value
             self.names.add(name)
         ds = self.f[name]
         n = ds.shape[0]
@@ -87,7 +92,7 @@ def _write(tmp: Path, cfg: Config, prob, resolved: str, overrides: list[str], pr
 def _fill(f: h5py.File, cfg: Config, prob, resolved: str, overrides: list[str], progress, out: dict) -> None:
     from dpexp.apps.runner import finish
 
-    sink = _Appender(f, cfg, prob, cfg.store.compression == "gzip")
+    sink = _Appender(f, cfg, prob, filters(cfg.store.compression))
     traj = eng.integrate(prob, progress, sink=sink)
     result = finish(cfg, prob, traj, resolved, overrides)
     result.metrics.update(sink.peaks)  # finish saw no samples: the sink's maxima
@@ -96,12 +101,31 @@ def _fill(f: h5py.File, cfg: Config, prob, resolved: str, overrides: list[str], 
     series = set(traj.signals)  # (without samples: they are in the file)
     for name, data in result.signals.items():
         if name not in sink.names and name not in series:
-            f.create_dataset(name, data=data).attrs["units"] = result.units.get(name, "")
+            ds = f.create_dataset(name, data=data)
+            for key, value in describe(name, data.shape, result.units.get(name, ""), False).attrs.items():
+                ds.attrs[key] = value
+    _describe(f, result)
     group = f.create_group("metrics")
     for key, value in result.metrics.items():
         group.attrs[key] = value
+    units_group = group.create_group("units")
+    for key, value in metric_units(result.metrics).items():
+        units_group.attrs[key] = value
     static = {n: d for n, d in result.signals.items() if n not in series}
     out["result"] = replace(result, signals=static)
+
+
+def _describe(f: h5py.File, result: RunResult) -> None:
+    """The dimension scales of the finished file, as dpexp.io.store.write_run makes them."""
+    names = [name for name in result.signals if name in f]
+    found = variables({n: f[n] for n in names}, result.units, set(result.constants))
+    dims = scales(found, {n: f[n] for n in names})
+    for name, (data, _) in dims.items():
+        f.create_dataset(name, data=data.tolist() if data.dtype == object else data,
+                         dtype=h5py.string_dtype() if data.dtype == object else data.dtype)
+    attach_scales(f.id, {n: v.dims for n, v in found.items()},
+                  {**({"time": None} if "time" in found else {}), **{n: s for n, (_, s) in dims.items()}},
+                  lambda: abandon(f.id))
 
 
 def run_streamed(cfg: Config, path: Path, resolved: str, overrides: list[str],

@@ -2,9 +2,10 @@
 
 A sweep directory holds one run directory per point (Hydra's job number, or the point index of a
 batched grid) and ``metrics.csv``: one row per run with its job number, directory, status, overrides and
-metrics, sorted by job. Each finished run rewrites the table under a file lock, atomically; the end of a
-multirun and ``dpexp sweep collect DIR`` rebuild it from the run files, so its content depends only on
-the runs, not on the order they finished or on interruptions.
+metrics, sorted by job; ``metrics_units.csv`` beside it gives each column's unit. Each finished run
+rewrites the table under a file lock, atomically; the end of a multirun and ``dpexp sweep collect DIR``
+rebuild it from the run files, so its content depends only on the runs, not on the order they finished
+or on interruptions.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from omegaconf import DictConfig, OmegaConf
 from dpexp.io.atomic import atomic_write, locked
 
 TABLE = "metrics.csv"
+UNITS_TABLE = "metrics_units.csv"  # beside metrics.csv: column,units (one row per column of the table)
 TABLE_LOCK = f".{TABLE}.lock"
 FIRST = ["job", "run_dir", "status"]
 UNREADABLE = "unreadable"  # the status of a row whose run.h5 or metrics.json cannot be read
@@ -59,7 +61,20 @@ def _write_table(sweep_dir: Path, rows: list[dict]) -> Path:
         frame = frame.sort_values(first[:2] if "point" in first else ["job"], kind="stable")
         frame = frame.reset_index(drop=True)
     frame = frame[first + sorted(c for c in frame.columns if c not in first)]
-    return atomic_write(sweep_dir / TABLE, lambda tmp: frame.to_csv(tmp, index=False))
+    units = units_frame(list(frame.columns))
+    path = atomic_write(sweep_dir / TABLE, lambda tmp: frame.to_csv(tmp, index=False))
+    atomic_write(sweep_dir / UNITS_TABLE, lambda tmp: units.to_csv(tmp, index=False))
+    return path
+
+
+def units_frame(columns: list[str]) -> pd.DataFrame:
+    """metrics_units.csv: ``column`` (each column of metrics.csv, in its order) and ``units`` (a metric's
+    SI unit, pint-parseable, from dpexp.core.metrics.UNITS; empty for job, point, run_dir, status, the
+    overrides and a metric without one). Read it as
+    ``pd.read_csv(path, index_col="column", keep_default_na=False)["units"]``."""
+    from dpexp.core.metrics import UNITS
+
+    return pd.DataFrame({"column": columns, "units": [UNITS.get(c, "") for c in columns]})
 
 
 def update_table(sweep_dir: Path, *rows: dict[str, Any]) -> Path:

@@ -16,7 +16,7 @@ paths:
   runs: runs            # relative to the working directory
 
 store:
-  compression: none     # none: fastest (about 1.6 MB per 1000 s run) | gzip: about 2.5x smaller, 4x slower
+  compression: gzip     # gzip: shuffle + deflate 1 where it pays (1000 s run: 1.66 MB -> about 0.7 MB) | lzf | none
 
 hydra:
   run:

@@ -139,9 +139,10 @@ class PathsConfig:
 
 @dataclass
 class StoreConfig:
-    """How run files are written: ``compression`` none (fast) | gzip (level 4, about 2.5x smaller)."""
+    """How run files are written: ``compression`` gzip (the default: shuffled deflate, about 2.7x
+    smaller) | lzf (h5py's own filter: h5py readers only) | none (contiguous, raw); dpexp.io.store."""
 
-    compression: str = "none"
+    compression: str = "gzip"
 
 
 @dataclass
@@ -211,7 +212,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "ship.wind.vessel_type": tuple(BLENDERMANN),
     "sim.progress": ("auto", "on", "off"),
     "ship.matrices": ("config", "lf", "dp_block", "memory"),
-    "store.compression": ("none", "gzip"),
+    "store.compression": ("gzip", "lzf", "none"),
     "sea.waves.alpha": ("mss", "paper"),
     "sea.waves.cutoff": ("mss", "corrected", "none"),
     "sea.waves.rao_method": ("complex", "mss"),

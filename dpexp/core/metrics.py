@@ -4,7 +4,8 @@ The settling time is the paper's (Hu et al. 2019, Table 1): the first time after
 stay within sim.settle_band (3 m, 3 m, 1 deg) for the rest of the run; NaN if the run ends outside.
 The paper does not define "mean deviation": dpexp gives mean |e| over the whole run and after settling.
 All integrals are rectangle sums over every RK4 step t_k (not the decimated log), of the true
-low-frequency position error e = eta - eta_d (heading error wrapped). Units: SI (m, rad, N, N m, s).
+low-frequency position error e = eta - eta_d (heading error wrapped). Units: SI (m, rad, N, N m, s),
+written as pint and cf-xarray parse them ("N^2 m^2 s"; "1": dimensionless; "": none, theta_norm).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ UNITS = {
     **{f"iae_{a}": u for a, u in zip(AXES, ("m s", "m s", "rad s"), strict=True)},
     **{f"control_energy_{d}": u for d, u in zip(DOFS, ("N^2 s", "N^2 s", "N^2 m^2 s"), strict=True)},
     **{f"theta_norm_{d}": u for d, u in zip(DOFS, ("N", "N", "N m"), strict=True)},
-    "theta_norm": "N and N m (Frobenius norm of all three rows)",
+    "theta_norm": "",  # the Frobenius norm of all three rows (N, N, N m): no one unit
     "delta_hat_final": "N",
     **{f"integral_final_{a}": u for a, u in zip(AXES, ("m s", "m s", "rad s"), strict=True)},  # the PID's
     # the thruster stage (dpexp.physics.thrusters)

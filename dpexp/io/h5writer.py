@@ -10,11 +10,60 @@ import contextlib
 import ctypes
 import errno
 import os
+import zlib
+from dataclasses import dataclass
 from pathlib import Path
 
 import h5py
 import numpy as np
-from h5py import h5a, h5d, h5f, h5g, h5p, h5s, h5t
+from h5py import h5a, h5d, h5ds, h5f, h5g, h5p, h5s, h5t
+
+_open_dataset = h5d.open  # the real one, whatever a test puts in place of h5d
+
+
+@dataclass(frozen=True)
+class Filters:
+    """How a large dataset is stored: ``method`` "gzip" (deflate, ``level`` 1-9), "lzf" (h5py's own:
+    fast, but unreadable without h5py) or "none" (contiguous); byte ``shuffle`` first; chunks of
+    ``chunk_rows`` rows (whole rows of the other axes).
+
+    Only what pays is compressed (:meth:`applies`): a dataset of at least ``min_bytes`` whose sample
+    (``SAMPLE`` elements spread over the whole dataset, shuffled, deflated at level 1) shrinks by
+    ``min_gain`` or more. Logged noisy signals gain 1.1-1.5x for the full cost of compressing them;
+    slowly varying ones (the NN weights, time) 30-60x for little.
+    """
+
+    method: str = "none"
+    level: int = 1
+    shuffle: bool = True
+    chunk_rows: int = 4096
+    min_bytes: int = 4096
+    min_gain: float = 2.0
+
+    SAMPLE = 4096
+
+    def applies(self, data: np.ndarray) -> bool:
+        """Whether ``data`` is to be stored chunked and compressed."""
+        if self.method == "none" or data.ndim < 1 or data.nbytes < self.min_bytes \
+                or data.dtype.kind not in "fiu":
+            return False
+        flat = data.reshape(-1)
+        sample = np.ascontiguousarray(flat[::max(1, flat.size // self.SAMPLE)][:self.SAMPLE])
+        raw = sample.view(np.uint8).reshape(-1, sample.dtype.itemsize)
+        packed = raw.T.tobytes() if self.shuffle else raw.tobytes()
+        return len(zlib.compress(packed, 1)) * self.min_gain <= len(packed)
+
+    def dcpl(self, shape: tuple):
+        """The dataset-creation property list for a dataset of ``shape``."""
+        dcpl = h5p.create(h5p.DATASET_CREATE)
+        dcpl.set_chunk((max(1, min(self.chunk_rows, shape[0] or 1)), *shape[1:]))
+        if self.shuffle:
+            dcpl.set_shuffle()
+        if self.method == "gzip":
+            dcpl.set_deflate(self.level)
+        elif self.method == "lzf":
+            dcpl.set_filter(h5py.h5z.FILTER_LZF, h5py.h5z.FLAG_OPTIONAL)
+        return dcpl
 
 
 class Writer:
@@ -76,8 +125,9 @@ class Writer:
             self.fid.close()
 
     def attr(self, obj, name: str, value) -> None:
-        """Attribute ``name`` = ``value`` (a str or a number) on the object id ``obj``."""
-        data = np.array(value, dtype=self._STR) if isinstance(value, str) else np.asarray(value)
+        """Attribute ``name`` = ``value`` (a str, a list of str or a number) on the object id ``obj``."""
+        text = isinstance(value, str) or (isinstance(value, list) and all(isinstance(v, str) for v in value))
+        data = np.array(value, dtype=self._STR) if text else np.asarray(value)
         types = self._types.get(data.dtype)
         if types is None:
             types = self._types[data.dtype] = (h5t.py_create(data.dtype, logical=True),
@@ -92,20 +142,17 @@ class Writer:
         finally:
             aid.close()
 
-    def dataset(self, name: str, data: np.ndarray, attrs: dict, gzip: bool = False) -> None:
-        """Dataset ``name`` holding ``data`` (contiguous, or chunked, shuffled and gzip level 4)."""
-        data = np.ascontiguousarray(data)
-        dcpl = None
-        if gzip:
-            dcpl = h5p.create(h5p.DATASET_CREATE)
-            dcpl.set_chunk(h5py.filters.guess_chunk(data.shape, None, data.dtype.itemsize))
-            dcpl.set_shuffle()
-            dcpl.set_deflate(4)
+    def dataset(self, name: str, data: np.ndarray, attrs: dict, filters: Filters | None = None) -> None:
+        """Dataset ``name`` holding ``data`` (str labels as variable-length UTF-8), contiguous or, where
+        ``filters`` apply to it, chunked and compressed."""
+        text = data.dtype == object
+        data = np.array(data.tolist(), dtype=self._STR) if text else np.ascontiguousarray(data)
+        dcpl = filters.dcpl(data.shape) if filters is not None and filters.applies(data) else None
         did = h5d.create(self.fid, name.encode(), h5t.py_create(data.dtype, logical=True),
                          h5s.create_simple(data.shape), dcpl=dcpl, lcpl=self._lcpl)
         with self._closing(did):
             if data.size:
-                did.write(h5s.ALL, h5s.ALL, data)
+                did.write(h5s.ALL, h5s.ALL, data, mtype=h5t.py_create(data.dtype))
             for key, value in attrs.items():
                 self.attr(did, key, value)
 
@@ -115,6 +162,12 @@ class Writer:
         with self._closing(gid):
             for key, value in attrs.items():
                 self.attr(gid, key, value)
+
+    def scales(self, dims: dict[str, tuple[str, ...]], scales: dict[str, str | None]) -> None:
+        """Make each dataset of ``scales`` a dimension scale (its NAME: the given one or its own) and
+        attach them: ``dims`` maps a dataset to its dimension names, one per axis
+        (:func:`attach_scales`)."""
+        attach_scales(self.fid, dims, scales, self._abandon)
 
     @contextlib.contextmanager
     def _closing(self, oid):
@@ -126,6 +179,34 @@ class Writer:
             self._abandon()
             raise
         finally:
+            oid.close()
+
+
+def attach_scales(fid, dims: dict[str, tuple[str, ...]], scales: dict[str, str | None],
+                  on_error=None) -> None:
+    """Make each dataset named in ``scales`` of the open file ``fid`` (a low-level FileID) a dimension
+    scale, NAME as given (None: its own name), and attach to axis i of every dataset of ``dims`` the
+    scale named ``dims[name][i]``: netCDF4's dimensions, as h5netcdf and the netCDF library read them.
+    On an error ``on_error()`` is called before any id is closed (:meth:`Writer._abandon`)."""
+    opened: dict = {}
+    other = []
+    try:
+        for name, label in scales.items():
+            opened[name] = _open_dataset(fid, name.encode())
+            h5ds.set_scale(opened[name], (label or name).encode())
+        for name, names in dims.items():
+            if name in scales:
+                continue
+            other.append(_open_dataset(fid, name.encode()))
+            for axis, dim in enumerate(names):
+                h5ds.attach_scale(other[-1], opened[dim], axis)
+            other.pop().close()
+    except BaseException:
+        if on_error is not None:
+            on_error()
+        raise
+    finally:
+        for oid in [*other, *opened.values()]:
             oid.close()
 
 

@@ -1,6 +1,9 @@
-"""HDF5 run files (``run.h5``, schema version 1) and ``metrics.json``: atomic writes and a reader.
+"""HDF5 run files (``run.h5``, schema version 2; version 1 files are read too) and ``metrics.json``:
+atomic writes and a reader.
 
 Every file is written atomically (dpexp.io.atomic), so a killed process never leaves a partial run file.
+Version 2 files are also netCDF4 files (dpexp.io.variables: dimension scales, CF units, long names,
+provenance) and are compressed by default (:data:`COMPRESSION`).
 """
 
 from __future__ import annotations
@@ -19,11 +22,16 @@ import numpy as np
 import yaml
 from omegaconf import DictConfig, OmegaConf
 
-from dpexp._version import __version__
 from dpexp.io.atomic import atomic_write, disk_errno
-from dpexp.io.h5writer import Writer
+from dpexp.io.h5writer import Filters, Writer
+from dpexp.io.provenance import provenance
+from dpexp.io.variables import file_units, scales, variables
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+READABLE = (1, 2)  # the schema versions load_run reads
+# store.compression: how the large datasets are stored (measured in README "Outputs")
+COMPRESSION = {"none": Filters("none"), "gzip": Filters("gzip", level=4), "lzf": Filters("lzf")}
+DEFAULT_COMPRESSION = "gzip"
 
 
 @dataclass
@@ -38,28 +46,60 @@ class RunResult:
     overrides: list[str] = field(default_factory=list)
     seed: int = 0
     attrs: dict[str, str] = field(default_factory=dict)
+    constants: list[str] = field(default_factory=list)  # signals written once (no time axis)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.signals[name]
 
+    def to_xarray(self):
+        """The run as an ``xarray.Dataset`` (dpexp.io.frames.to_xarray; needs ``dpexp[xarray]``)."""
+        from dpexp.io.frames import to_xarray
+
+        return to_xarray(self, root_attributes(self))
+
+    def to_dataframe(self):
+        """The run's time series as a ``pandas.DataFrame`` indexed by time, one column per component,
+        units in ``frame.attrs["units"]`` (dpexp.io.frames.to_dataframe)."""
+        from dpexp.io.frames import to_dataframe
+
+        return to_dataframe(self)
+
 
 def root_attributes(result: RunResult) -> dict:
-    """The root attributes of a run file (schema version 1: the README's Outputs section)."""
-    return {"schema_version": SCHEMA_VERSION, "dpexp_version": __version__, "config": result.config,
+    """The root attributes of a run file (schema version 2: the README's Outputs section), provenance
+    (dpexp.io.provenance) included."""
+    return {"schema_version": SCHEMA_VERSION, **provenance(), "config": result.config,
             "overrides": json.dumps(result.overrides), "seed": result.seed, "status": result.status,
             "created": datetime.now(timezone.utc).isoformat(timespec="seconds"), **result.attrs}
 
 
-def write_run(path: str | Path, result: RunResult, compression: str = "none") -> Path:
-    """Write ``result`` to ``path`` (run.h5) atomically; metrics go to the /metrics group's attributes.
+def metric_units(metrics: dict) -> dict[str, str]:
+    """The units of ``metrics`` by name (dpexp.core.metrics.UNITS; "" for a metric it does not know)."""
+    from dpexp.core.metrics import UNITS
 
-    ``compression`` "gzip" compresses the large datasets (level 4, shuffled); "none" writes them raw.
+    return {k: UNITS.get(k, "") for k in metrics}
+
+
+def filters(compression: str) -> Filters:
+    """The :class:`Filters` of a ``store.compression`` name (ValueError for an unknown one)."""
+    if compression not in COMPRESSION:
+        raise ValueError(f"store.compression: {compression!r} is not one of {', '.join(COMPRESSION)}")
+    return COMPRESSION[compression]
+
+
+def write_run(path: str | Path, result: RunResult, compression: str = DEFAULT_COMPRESSION) -> Path:
+    """Write ``result`` to ``path`` (run.h5) atomically; metrics go to the /metrics group's attributes,
+    their units to the attributes of /metrics/units.
+
+    ``compression`` names the :data:`COMPRESSION` of the large datasets (gzip: shuffled, level 4).
     The file is written through h5py's low-level API (:class:`dpexp.io.h5writer.Writer`), several times
     faster than its high-level objects for the ~20 datasets and ~60 attributes of a run.
     A failure while writing (a full disk, say) leaves no file and no temporary, every HDF5 object
     closed, and raises OSError(errno, strerror, path) whenever the cause has an errno.
     """
-    root = root_attributes(result)
+    root, how = root_attributes(result), filters(compression)
+    found = variables(result.signals, result.units, set(result.constants) if result.constants else None)
+    dims = scales(found, result.signals)
     # the data, its strings and room for the metadata: reserved before HDF5 writes (dpexp.io.h5writer.reserve)
     reserve = sum(v.nbytes for v in result.signals.values()) + len(result.config) * 2 + (64 << 10)
 
@@ -68,9 +108,13 @@ def write_run(path: str | Path, result: RunResult, compression: str = "none") ->
             for key, value in root.items():
                 f.attr(f.fid, key, value)
             for name, data in result.signals.items():
-                big = compression == "gzip" and data.ndim >= 2 and data.size > 4096
-                f.dataset(name, data, {"units": result.units.get(name, "")}, gzip=big)
+                f.dataset(name, data, found[name].attrs, how)
+            for name, (data, _) in dims.items():
+                f.dataset(name, data, {})
+            f.scales({n: v.dims for n, v in found.items()},
+                     {**({"time": None} if "time" in found else {}), **{n: s for n, (_, s) in dims.items()}})
             f.group("metrics", result.metrics)
+            f.group("metrics/units", metric_units(result.metrics))
 
     try:
         return atomic_write(Path(path), write)
@@ -123,8 +167,9 @@ def _check_version(f: h5py.File, path: str | Path) -> None:
     if found is None:
         raise RunFileError(f"{path}: not a dpexp run file, or damaged (no schema_version attribute)")
     if np.ndim(found) != 0 or not np.issubdtype(np.asarray(found).dtype, np.integer) \
-            or int(found) != SCHEMA_VERSION:
-        raise RunFileError(f"{path}: schema_version {found} is not {SCHEMA_VERSION}")
+            or int(found) not in READABLE:
+        raise RunFileError(f"{path}: schema_version {found} is not one of "
+                           f"{', '.join(str(v) for v in READABLE)}")
     missing = [k for k in _REQUIRED if k not in f.attrs]
     if missing or "metrics" not in f:
         raise RunFileError(f"{path}: not a dpexp run file (missing {', '.join(missing) or '/metrics'})")
@@ -182,14 +227,21 @@ def read_summary(path: str | Path) -> tuple[str, str, dict, list[str]]:
     return h.status, h.config, h.metrics, h.overrides
 
 
-def _visit(group: h5py.Group, signals: dict, units: dict) -> None:
+def _visit(group: h5py.Group, signals: dict, units: dict, constants: list) -> None:
+    """Every dataset under ``group`` but the dimension scales other than /time (schema 2) into
+    ``signals`` and ``units``; those without the time axis (schema 2) named in ``constants``."""
     for name, item in group.items():
         if isinstance(item, h5py.Dataset):
             key = item.name.lstrip("/")
+            if key != "time" and item.attrs.get("CLASS") == b"DIMENSION_SCALE":
+                continue
             signals[key] = item[()]
-            units[key] = str(item.attrs.get("units", ""))
+            units[key] = file_units(item.attrs)
+            if "DIMENSION_LIST" in item.attrs and (item.ndim == 0 or "time" not in item.dims[0]) \
+                    and key != "time":
+                constants.append(key)
         elif isinstance(item, h5py.Group) and name != "metrics":
-            _visit(item, signals, units)
+            _visit(item, signals, units, constants)
 
 
 def _memory_limit() -> int:
@@ -216,7 +268,7 @@ def load_run(path: str | Path) -> RunResult:
     ------
     RunFileError
         (a ValueError) with one line naming the file, if it is missing, truncated, not HDF5 or not a
-        dpexp run file of this schema version.
+        dpexp run file of a schema version it reads (:data:`READABLE`).
     """
     path = Path(path)
     if path.is_dir():
@@ -225,7 +277,8 @@ def load_run(path: str | Path) -> RunResult:
         _check_size(f, path)
         signals: dict[str, np.ndarray] = {}
         units: dict[str, str] = {}
-        _visit(f, signals, units)
+        constants: list[str] = []
+        _visit(f, signals, units, constants)
         metrics = {k: float(v) if np.ndim(v) == 0 and not isinstance(v, str) else v
                    for k, v in f["metrics"].attrs.items()}
         known = {"schema_version", "dpexp_version", "config", "overrides", "seed", "status", "created"}
@@ -236,4 +289,4 @@ def load_run(path: str | Path) -> RunResult:
         if not isinstance(overrides, list):
             raise RunFileError(f"{path}: not a dpexp run file (overrides is not a list)")
         return RunResult(signals, units, str(f.attrs["status"]), metrics, str(f.attrs["config"]),
-                         overrides, int(f.attrs["seed"]), attrs)
+                         overrides, int(f.attrs["seed"]), attrs, constants)
