@@ -40,7 +40,7 @@ class Filters:
     min_bytes: int = 4096
     min_gain: float = 2.0
 
-    SAMPLE = 4096
+    SAMPLE = 512
 
     def applies(self, data: np.ndarray) -> bool:
         """Whether ``data`` is to be stored chunked and compressed."""
