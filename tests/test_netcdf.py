@@ -64,6 +64,10 @@ def test_xarray_opens_a_run_file_with_named_dimensions_time_as_coordinate_and_un
     with xr.open_dataset(run_file, engine="h5netcdf", group="controller") as ctl:
         assert ctl["theta"].dims == ("time", "dof", "basis") and ctl["delta_hat"].attrs["units"] == "N"
         assert ctl["rbf_centers"].dims == ("basis", "rbf_input")
+    with xr.open_dataset(run_file, engine="h5netcdf", group="actuators") as act:
+        assert act["thrust"].dims == ("time", "thruster") and act["thrust"].attrs["units"] == "N"
+    tree = xr.open_datatree(run_file, engine="h5netcdf")
+    assert "time" in tree["controller"].dataset.coords  # inherited from the root group
     with xr.open_dataset(run_file, engine="h5netcdf", group="ship") as ship:
         assert ship["M"].dims == ("dof", "dof_col") and ship["M"].values[2, 2] == 1e9
 

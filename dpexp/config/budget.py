@@ -74,8 +74,9 @@ def estimate(cfg: Config, points: int = 1, threads: int | None = None, streamed:
     memory = BASE_MEMORY + sum(parts.values())
     if points > 1 and in_flight * held > tables:
         key = "the grid's size, sim.duration or sim.log_dt"
-    ratio = {"gzip": 2.5, "lzf": 2.2}.get(cfg.store.compression, 1.0)  # measured 2.7x, 2.5x (README Outputs)
-    disk = points * (log / ratio + 64 * 2**10)
+    # the raw size, whatever store.compression: the writer reserves it before writing (h5writer.reserve),
+    # and logged noisy signals stay raw (dpexp.io.h5writer.Filters.applies)
+    disk = points * (log + 64 * 2**10)
     return Estimate(memory, key, disk, "sim.duration or sim.log_dt" if points == 1 else "the grid's size")
 
 

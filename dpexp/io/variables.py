@@ -4,8 +4,8 @@ dimension scales that make the file readable as netCDF4 (``xarray.open_dataset(p
 Dimensions: ``time`` (the coordinate of every time series, /time itself), ``component`` (north, east, yaw:
 earth-fixed position-like vectors such as eta), ``dof`` (surge, sway, yaw: body-frame velocities, forces,
 and everything else with three degrees of freedom), ``dof_col`` (the columns of the 3x3 matrices M and D),
-and index dimensions without coordinates (``wave``, ``basis``, ...; netCDF's "dimension but not a
-variable"), one per other axis.
+and index dimensions without coordinates (``wave``, ``basis``, ``rbf_input``, ``thruster``, else
+``<dataset>_dim<i>``; netCDF's "dimension but not a variable"), one per other axis.
 
 Units: ``units`` is one CF/pint-parseable string ("m", "N m", "rad/s", "1") wherever a variable has one
 unit. A vector whose components differ (eta: m, m, rad) has no single unit, so it has no ``units``
@@ -25,6 +25,7 @@ DOFS = ("surge", "sway", "yaw")  # the dof dimension (body frame)
 LABELS = {"component": AXES, "dof": DOFS, "dof_col": DOFS}
 _EARTH = {"m, m, rad", "m s, m s, rad s"}  # position-like vectors: earth-fixed components
 _EARTH_NAMES = {"eta_wf", "observer/b_hat"}  # earth-fixed whatever their units (README, Physics)
+_THRUSTER = {"actuators/thrust", "actuators/rpm", "actuators/thrust_max"}  # one value per thruster
 _NOT_A_VARIABLE = "This is a netCDF dimension but not a netCDF variable.{:10d}"
 LONG_NAMES = {
     "time": "time since the start of the run",
@@ -84,6 +85,8 @@ def _dims(name: str, shape: tuple, units: list[str], series: bool) -> tuple[str,
             dims.append("basis")
         elif name == "controller/rbf_centers":
             dims.append("rbf_input")
+        elif name in _THRUSTER and i == len(rest) - 1:
+            dims.append("thruster")
         elif name.startswith("ship/") and rest == (3, 3):
             dims.append(("dof", "dof_col")[i])
         else:
