@@ -61,7 +61,7 @@ def test_readme_example_runs_from_a_fresh_folder(tmp_path):
     assert math.isfinite(settling) and 0.0 < settling < 1000.0
     with h5py.File(tmp_path / "runs" / "pd" / "run.h5", "r") as f:
         err = f["controller/error"]
-        assert err.attrs["units"] == "m, m, rad" and err.shape == f["eta"].shape
+        assert list(err.attrs["component_units"]) == ["m", "m", "rad"] and err.shape == f["eta"].shape
         assert f.attrs["controller"] == "pd"
         np.testing.assert_allclose(err[-1], f["eta"][-1], atol=1.5)  # psi ~ 0: body ~ earth frame
     metrics = json.loads((tmp_path / "runs" / "pd" / "metrics.json").read_text())

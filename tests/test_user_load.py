@@ -64,7 +64,7 @@ def test_readme_load_example_runs_from_a_fresh_folder(tmp_path):
     assert out.returncode == 0, out.stderr[-2000:]
     with h5py.File(tmp_path / "runs" / "moored" / "run.h5", "r") as f:
         eta, force = f["eta"][()], f["disturbance_parts/mooring"][()]
-        assert f["disturbance_parts/mooring"].attrs["units"] == "N, N, N m"
+        assert list(f["disturbance_parts/mooring"].attrs["component_units"]) == ["N", "N", "N m"]
         np.testing.assert_allclose(f["loads/mooring/offset"][()], eta, atol=1e-12)
         np.testing.assert_allclose(f["disturbance"][()], force, rtol=1e-12)  # calm sea: the only load
     c, s = np.cos(eta[:, 2]), np.sin(eta[:, 2])
