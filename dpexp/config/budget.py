@@ -74,8 +74,9 @@ def estimate(cfg: Config, points: int = 1, threads: int | None = None, streamed:
     memory = BASE_MEMORY + sum(parts.values())
     if points > 1 and in_flight * held > tables:
         key = "the grid's size, sim.duration or sim.log_dt"
-    ratio = 2.5 if cfg.store.compression == "gzip" else 1.0
-    disk = points * (log / ratio + 64 * 2**10)
+    # the raw size, whatever store.compression: the writer reserves it before writing (h5writer.reserve),
+    # and logged noisy signals stay raw (dpexp.io.h5writer.Filters.applies)
+    disk = points * (log + 64 * 2**10)
     return Estimate(memory, key, disk, "sim.duration or sim.log_dt" if points == 1 else "the grid's size")
 
 
