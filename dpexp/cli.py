@@ -155,10 +155,20 @@ def _import_mss(ns) -> int:
         raise BadInputError(f"PATH: {err}") from None
     except OSError as err:
         raise BadInputError(f"--out: cannot write {target} ({err.strerror or err})") from None
-    conf = out.resolve().parent.parent
-    extra = "" if conf == CONF_DIR else f" hydra.searchpath=[file://{conf}]"
-    print(f"wrote {out}; use it with: dpexp run ship={ns.name}{extra}")
+    print(f"wrote {out}; use it with: dpexp run ship={ns.name}{_search_hint(out.resolve().parent.parent)}")
     return 0
+
+
+def _search_hint(conf: Path) -> str:
+    """What ``dpexp run`` needs beside ``ship=NAME`` to find a config written under ``conf``: nothing for
+    dpexp's own folder, ``./conf`` or a folder of $DPEXP_CONF_PATH (hydra_plugins.dpexp_searchpath), a
+    ``hydra.searchpath`` otherwise (or run from the folder holding ``conf``)."""
+    from hydra_plugins.dpexp_searchpath import user_conf_dirs
+
+    if conf == CONF_DIR or conf in user_conf_dirs():
+        return ""
+    return (f" hydra.searchpath=[file://{conf}]\n(or add {conf} to $DPEXP_CONF_PATH, or name it conf and "
+            f"run dpexp from the folder holding it)")
 
 
 def _sweep(args: list[str]) -> int:
@@ -273,7 +283,9 @@ def main(argv: list[str] | None = None) -> int:
         code = commands[cmd](rest)
         return _interrupted() if _INTERRUPTED else code
     except (BadInputError, faults.OutputError) as err:
-        print(f"dpexp: error: {err}", file=sys.stderr)
+        from dpexp.config.suggest import with_hint
+
+        print(f"dpexp: error: {with_hint(str(err))}", file=sys.stderr)
         return faults.EXIT_UNUSABLE
     except KeyboardInterrupt:
         return _interrupted()

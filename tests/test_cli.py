@@ -48,7 +48,7 @@ def test_import_mss_writes_a_ship_config_that_runs(mss_dir, tmp_path):
            "mine", "--out", str(tmp_path / "conf" / "ship")]
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
-    hint = out.stdout.split("use it with: ")[1].split()
+    hint = out.stdout.split("use it with: ")[1].splitlines()[0].split()
     run = subprocess.run([sys.executable, "-m", "dpexp.cli", *hint[1:], "sim.duration=10",
                           f"hydra.run.dir={tmp_path / 'run'}"], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr

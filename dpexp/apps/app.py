@@ -187,7 +187,9 @@ def hydra_main(cfg: DictConfig) -> dict | None:
     try:
         metrics, failed = _job(cfg, hc, run_dir, multirun)
     except (ConfigError, ValueError, KeyError) as err:
-        print(f"dpexp: error: {str(err).strip(chr(39))}", file=sys.stderr)
+        from dpexp.config.suggest import with_hint
+
+        print(f"dpexp: error: {with_hint(str(err).strip(chr(39)))}", file=sys.stderr)
         sys.exit(2)
     except Exception as err:  # noqa: BLE001 - one line, never Hydra's "Error executing job" traceback
         print(f"dpexp: error: {fault_line(err)}", file=sys.stderr)

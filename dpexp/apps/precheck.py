@@ -39,7 +39,8 @@ def _composition_error(err: Exception) -> str:
         name, _, choice = group.rpartition("/")
         start = next(i for i, ln in enumerate(lines) if ln.startswith("Available")) + 1
         opts = list(itertools.takewhile(lambda ln: not ln.startswith("Config search path"), lines[start:]))
-        return f"{name}: '{choice}' is not a known option; allowed: {', '.join(opts)}"
+        where = _looked_in(lines, name)
+        return f"{name}: '{choice}' is not a known option of {where}; allowed: {', '.join(opts)}"
     if isinstance(getattr(err, "override", None), str):  # hydra.errors.OverrideParseException
         key, _, value = err.override.partition("=")
         detail = [ln for ln in lines if not ln.startswith(("Error parsing", "See https"))] or lines
@@ -53,6 +54,14 @@ def _composition_error(err: Exception) -> str:
         hint = " (a load is added with +loads=NAME)" if key.split(".")[0] == "loads" else ""
         return f"{key}: unknown key; allowed: {', '.join(allowed_keys(key)) or 'see dpexp/conf'}{hint}"
     return "; ".join(lines[:2]) or type(err).__name__
+
+
+def _looked_in(lines: list[str], group: str) -> str:
+    """The group's folders on the search path of a Hydra error (its ``provider=..., path=file://...``
+    lines): dpexp's own configs, then ``./conf`` and ``$DPEXP_CONF_PATH`` (hydra_plugins.dpexp_searchpath)
+    and any ``hydra.searchpath``."""
+    dirs = [ln.split("path=file://", 1)[1] for ln in lines if "path=file://" in ln]
+    return " or ".join(f"{d.rstrip('/')}/{group}" for d in dirs) or "dpexp's configs"
 
 
 def _parser():

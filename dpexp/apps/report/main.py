@@ -278,7 +278,9 @@ def main(args: list[str] | None = None) -> int:
         files = run_report(opts["out"], opts["duration"], opts["seeds"], progress=sys.stderr.isatty(),
                            overrides=tuple(opts["overrides"]), spread=opts["spread"])
     except BadInputError as err:
-        print(f"dpexp report: error: {err}", file=sys.stderr)
+        from dpexp.config.suggest import with_hint
+
+        print(f"dpexp report: error: {with_hint(str(err))}", file=sys.stderr)
         return 2
     except OSError as err:  # a fault while writing (disk full, permissions changed underneath)
         where = f"{err.filename}: " if err.filename else ""
