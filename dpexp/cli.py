@@ -264,6 +264,10 @@ def main(argv: list[str] | None = None) -> int:
         print(USAGE, end="")
         return 0
     cmd, rest = args[0], args[1:]
+    if cmd in ("-sc", "--shell-completion"):  # what the completion function installed by -sc calls
+        from dpexp.apps.completion import complete
+
+        return complete(rest)
     commands = {"run": _run, "ship": _ship, "sweep": _sweep, "report": _report, "capability": _capability}
     handlers = None
     saved = os.environ.get("HYDRA_FULL_ERROR")

@@ -19,7 +19,10 @@ import numpy as np
 
 from dpexp.core.loop import STATUS_OK
 from dpexp.core.signals import named
+from dpexp.numerics import compile_notice
 from dpexp.numerics.layout import ACC, HEADING, PHASORS, SCRATCH, WAVE_ROWS, WAVE_SC, WAVE_SUMS, WORK
+
+compile_notice.install()  # one line on stderr when this process compiles the kernels (not when cached)
 
 AHEAD = 4  # runs per thread submitted ahead of the one a caller of integrate_iter waits for
 BLOCK = 4096  # steps per compiled call (a run over NOISE_CACHE_STEPS also draws its noise per block)
