@@ -142,3 +142,18 @@ def test_a_swept_grid_gives_one_row_per_point_in_the_sweep_table(tmp_path):
 def test_collect_refuses_a_directory_that_is_not_a_sweep(tmp_path):
     with pytest.raises(FileNotFoundError, match="not a sweep"):
         collect(tmp_path)
+
+
+def test_the_multirun_progress_line_counts_the_table_rows_against_the_sweeps_total(tmp_path, monkeypatch):
+    import os
+    import time
+
+    from dpexp.apps.app import sweep_progress
+
+    (tmp_path / "metrics.csv").write_text("job,status\n0,ok\n1,diverged\n")
+    (tmp_path / "multirun.yaml").write_text("{}\n")
+    start = time.time() - 20.0
+    os.utime(tmp_path / "multirun.yaml", (start, start))
+    monkeypatch.setenv("DPEXP_SWEEP_TOTAL", "4")
+    line = sweep_progress(tmp_path, now=start + 20.0)
+    assert line.startswith("dpexp sweep:  50%") and "2/4 [00:20<00:20" in line

@@ -165,13 +165,21 @@ class _GridTable:
             print(line, file=sys.stderr)
 
 
-def _sweep_progress(sweep_dir: Path) -> str:
+def sweep_progress(sweep_dir: Path, now: float | None = None) -> str:
+    """The multirun's progress line after a job (jobs may run in other processes, so the count is the
+    sweep table's rows): a tqdm meter (done/total, elapsed since Hydra wrote multirun.yaml, time left)."""
+    import time
+
     import pandas as pd
+    from tqdm import tqdm
 
     table = sweep_dir / "metrics.csv"
     done = len(pd.read_csv(table)) if table.is_file() else 0
-    total = os.environ.get("DPEXP_SWEEP_TOTAL", "?")
-    return f"dpexp sweep: {done}/{total} runs done"
+    total = os.environ.get("DPEXP_SWEEP_TOTAL", "")
+    start = sweep_dir / "multirun.yaml"
+    elapsed = (now or time.time()) - start.stat().st_mtime if start.is_file() else 0.0
+    meter = tqdm.format_meter(done, int(total) if total.isdigit() else None, max(elapsed, 0.0), unit="run")
+    return f"dpexp sweep: {meter}"
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")  # dpexp/conf
@@ -220,7 +228,7 @@ def _job(cfg: DictConfig, hc, run_dir: Path, multirun: bool) -> tuple[dict | Non
         sweep_dir = Path(hc.sweep.dir).resolve()
         if _table(sweep_dir, make_row(hc.job.num, str(run_dir.relative_to(sweep_dir)), status, overrides,
                                       metrics)):
-            print(_sweep_progress(sweep_dir), file=sys.stderr)
+            print(sweep_progress(sweep_dir), file=sys.stderr)
     return metrics, status == "failed"
 
 
