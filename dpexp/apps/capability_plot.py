@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from dpexp.io.atomic import atomic_write
+from dpexp.apps.report import style
 from dpexp.physics.capability import get_scale
 
 
@@ -38,7 +38,7 @@ def _rings(ax, levels: str, top: float) -> None:
     speeds = get_scale(levels).wind_speed
     shown = [(n, v) for n, v in enumerate(speeds) if n > 0 and v <= top + 1e-9]
     ax.set_rgrids([v for _, v in shown], labels=[f"BF {n}  {v:g}" if n > 2 else "" for n, v in shown],
-                  angle=15.0, fontsize=6.5, color="0.25")
+                  angle=15.0, fontsize=5.5, color="0.25")
     for label in ax.get_yticklabels():
         label.set_bbox({"facecolor": "white", "alpha": 0.7, "edgecolor": "none", "pad": 0.5})
     ax.set_rlim(0.0, top * 1.02)
@@ -48,14 +48,10 @@ def _rings(ax, levels: str, top: float) -> None:
 
 def build_plot(table: pd.DataFrame, title: str, levels: str = "dnv_st_0111"):
     """The capability plot of ``table`` (one row per law and direction, columns ``law``, ``direction``,
-    ``static_wind_speed``, ``dynamic_wind_speed``) as a matplotlib Figure."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    ``static_wind_speed``, ``dynamic_wind_speed``) as a matplotlib Figure, one journal column wide (call
+    inside :func:`dpexp.apps.report.style.journal`)."""
     laws = list(dict.fromkeys(table["law"]))
-    fig = plt.figure(figsize=(8.0, 7.2), layout="constrained")
+    fig = style.pyplot().figure(figsize=style.figsize(1, 4.2), layout="constrained")
     ax = fig.add_subplot(projection="polar")
     ax.set_theta_zero_location("N")
     ax.set_theta_direction(-1)
@@ -65,29 +61,24 @@ def build_plot(table: pd.DataFrame, title: str, levels: str = "dnv_st_0111"):
         color = f"C{i}"
         if not shared or i == 0:
             label = "static (all laws)" if shared and len(laws) > 1 else f"{law}: static"
-            ax.plot(*curve(table, law, "static_wind_speed"), ls="--", lw=1.4,
+            ax.plot(*curve(table, law, "static_wind_speed"), ls="--", lw=1.0,
                     color="0.35" if shared and len(laws) > 1 else color, label=label)
-        ax.plot(*curve(table, law, "dynamic_wind_speed"), ls="-", lw=1.8, marker="o", ms=3.5, color=color,
+        ax.plot(*curve(table, law, "dynamic_wind_speed"), ls="-", lw=1.2, marker="o", ms=2.5, color=color,
                 label=f"{law}: dynamic")
     top = float(np.nanmax(table[["static_wind_speed", "dynamic_wind_speed"]].to_numpy(float)))
     _rings(ax, levels, max(top, get_scale(levels).wind_speed[1]))
-    ax.set_title(title, fontsize="medium")
-    fig.legend(loc="lower center", ncol=min(4, 1 + len(laws)), fontsize="small", frameon=False,
-               bbox_to_anchor=(0.5, -0.005))
-    fig.get_layout_engine().set(rect=(0, 0.07, 1, 0.93))
+    style.suptitle(fig, title, columns=1)
+    fig.legend(loc="lower center", ncol=2, frameon=False, bbox_to_anchor=(0.5, -0.005))
+    fig.get_layout_engine().set(rect=(0, 0.1, 1, 0.9))
     return fig
 
 
 def write_plot(out: Path, table: pd.DataFrame, title: str, levels: str = "dnv_st_0111") -> list[Path]:
-    """``capability.png`` and ``capability.pdf`` in ``out``, each written atomically."""
-    import matplotlib.pyplot as plt
-
-    fig = build_plot(table, title, levels)
-    files = []
-    try:
-        for ext in ("png", "pdf"):
-            files.append(atomic_write(Path(out) / f"capability.{ext}",
-                                      lambda tmp, ext=ext: fig.savefig(tmp, format=ext, dpi=130)))
-    finally:
-        plt.close(fig)
-    return files
+    """``capability.png`` (300 dpi) and ``capability.pdf`` in ``out``, each written atomically, in the style
+    of :mod:`dpexp.apps.report.style`."""
+    with style.journal():
+        fig = build_plot(table, title, levels)
+        try:
+            return style.save(fig, out, "capability")
+        finally:
+            style.pyplot().close(fig)

@@ -21,8 +21,8 @@ def _setup(plain: dict) -> str:
 def title(plain: dict) -> str:
     """The plot's title: ship, actuators, criteria and runs."""
     cap = plain["capability"]
-    return (f"DP capability: {_setup(plain)}\nheld: excursion <= {cap['max_excursion']:g} m, heading "
-            f"<= {cap['max_heading']:g} deg after {transient_of(cap):g} s; {cap['seeds']} seed(s) x "
+    return (f"DP capability: {_setup(plain)}\nheld: excursion ≤ {cap['max_excursion']:g} m, heading "
+            f"≤ {cap['max_heading']:g} deg after {transient_of(cap):g} s; {cap['seeds']} seed(s) x "
             f"{cap['duration']:g} s; static: {cap['dynamic_factor']:g} x mean loads")
 
 

@@ -274,7 +274,7 @@ def _title(run, cells: dict[str, Cell], duration: float) -> str:
     err = [f"{r.label[len('observer rms error '):]} {format(cells[r.key].mean, r.fmt)} {r.unit}"
            for r in OBS_ROWS]
     return (f"Passive observer (Fossen & Strand 1999) against the truth: {case.label} "
-            f"({case.key}, seed 0; ship {run.attrs.get('ship', '?')}, sea {run.attrs.get('sea', '?')}, "
+            f"(seed 0; ship {run.attrs.get('ship', '?')}, sea {run.attrs.get('sea', '?')}, "
             f"{duration:g} s). RMS errors over the second half: {', '.join(err)}.")
 
 

@@ -72,7 +72,7 @@ def bands(jobs: list, example: int) -> tuple[dict[str, Band], int]:
 def stamp(out: Path, name: str, inputs: list[Path], note: str = "") -> Path:
     """``<out>/.<name>.inputs``: the list of a figure's input files (and ``note``), rewritten (atomically)
     only when it changes, so a figure drawn from other runs (another seed count) is newer than its files
-    and is redrawn (:func:`dpexp.apps.report.figures.write_png_pdf`'s make rule).
+    and is redrawn (:func:`dpexp.apps.report.style.write_png_pdf`'s make rule).
 
     Parameters
     ----------

@@ -14,15 +14,19 @@ from pathlib import Path
 
 import numpy as np
 
-from dpexp.apps.report.figures import RAD2DEG, write_png_pdf
+from dpexp.apps.report import style
+from dpexp.apps.report.figures import RAD2DEG
+from dpexp.apps.report.style import write_png_pdf
 from dpexp.io.store import RunResult
 
 WINDOW = 120.0  # s: the zoom window, ending at the end of the run
-TRUE = {"color": "k", "lw": 1.2, "label": "true (low-frequency)"}
-HAT = {"color": "C1", "lw": 1.1, "ls": "--", "label": "observer estimate"}
-MEAS = {"color": "0.6", "lw": 0.6, "alpha": 0.6, "label": "measurement (raw)"}
-COLUMNS = ("η, whole run", "η, last {w:g} s", "ν, whole run", "ν, last {w:g} s",
-           "bias b̂, earth axes")
+TRUE = {"color": "k", "lw": 1.0, "label": "true (low-frequency)"}
+HAT = {"color": "C1", "lw": 0.9, "ls": "--", "label": "observer estimate"}
+ALL_LOADS = r"all loads $R(\psi)\,d$ (what $\hat b$ models)"
+TRUE_BIAS = r"true bias $b = R(\psi)\,d_\mathrm{bias}$"
+MEAS = {"color": "0.6", "lw": 0.5, "alpha": 0.6, "label": "measurement (raw)"}
+COLUMNS = (r"$\eta$, whole run", r"$\eta$, last {w:g} s", r"$\nu$, whole run", r"$\nu$, last {w:g} s",
+           r"bias $\hat b$, earth axes")
 
 
 def rotate_to_earth(body: np.ndarray, psi: np.ndarray) -> np.ndarray:
@@ -38,18 +42,19 @@ def _columns(run: RunResult) -> list[list[tuple[str, str, list[tuple[np.ndarray,
     eta, hat, meas = s["eta"] * ang, s["observer/eta_hat"] * ang, s["eta_measured"] * ang
     nu, nu_hat = s["nu"] * ang, s["observer/nu_hat"] * ang
     psi = s["eta"][:, 2]
-    bias = rotate_to_earth(s["disturbance_parts/bias"], psi) / 1e3 if "disturbance_parts/bias" in s else None
-    total = rotate_to_earth(s["disturbance"], psi) / 1e3
+    kn = style.FORCE_SCALE
+    bias = rotate_to_earth(s["disturbance_parts/bias"], psi) * kn if "disturbance_parts/bias" in s else None
+    total = rotate_to_earth(s["disturbance"], psi) * kn
     eta_cols = [(n, u, [(meas[:, i], MEAS), (eta[:, i], TRUE), (hat[:, i], HAT)])
-                for i, (n, u) in enumerate((("x", "m"), ("y", "m"), ("ψ", "deg")))]
+                for i, (n, u) in enumerate((("$x$", "m"), ("$y$", "m"), (r"$\psi$", "deg")))]
     nu_cols = [(n, u, [(nu[:, i], TRUE), (nu_hat[:, i], HAT)])
-               for i, (n, u) in enumerate((("u", "m/s"), ("v", "m/s"), ("r", "deg/s")))]
+               for i, (n, u) in enumerate((("$u$", "m/s"), ("$v$", "m/s"), ("$r$", "deg/s")))]
     b_cols = []
-    for i, (n, u) in enumerate((("b_N", "kN"), ("b_E", "kN"), ("b_ψ", "kN m"))):
-        lines = [(total[:, i], {"color": "C2", "lw": 0.9, "label": "all loads R(ψ) d (what b̂ models)"})]
+    for i, (n, u) in enumerate((("$b_N$", "kN"), ("$b_E$", "kN"), (r"$b_\psi$", "kN m"))):
+        lines = [(total[:, i], {"color": "C2", "lw": 0.8, "label": ALL_LOADS})]
         if bias is not None:
-            lines.append((bias[:, i], {"color": "k", "lw": 1.2, "label": "true bias b = R(ψ) d_bias"}))
-        lines.append((s["observer/b_hat"][:, i] / 1e3, {**HAT, "label": "observer b̂"}))
+            lines.append((bias[:, i], {"color": "k", "lw": 1.0, "label": TRUE_BIAS}))
+        lines.append((s["observer/b_hat"][:, i] * kn, {**HAT, "label": r"observer $\hat b$"}))
         b_cols.append((n, u, lines))
     return [eta_cols, eta_cols, nu_cols, nu_cols, b_cols]
 
@@ -83,30 +88,24 @@ def _limits(lines: list[tuple[np.ndarray, dict]], keep: np.ndarray) -> tuple[flo
 
 def build_observer_figure(run: RunResult, title: str):
     """The figure (3 rows x 5 columns, see the module docstring) of one observer run."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     t = run.signals["time"]
     zoom = t >= t[-1] - WINDOW
-    fig, axes = plt.subplots(3, 5, figsize=(22, 10), layout="constrained", sharex="col")
+    fig, axes = style.pyplot().subplots(3, 5, figsize=style.figsize(2, 5.2), layout="constrained",
+                                        sharex="col")
     for j, column in enumerate(_columns(run)):
         keep = zoom if j in (1, 3) else np.ones(t.size, bool)
         for i, (name, unit, lines) in enumerate(column):
             ax = axes[i, j]
-            for values, style in lines:
-                ax.plot(t[keep], values[keep], **style)
+            for values, kw in lines:
+                ax.plot(t[keep], values[keep], **kw)
             lim = _limits(lines, keep)
             if lim is not None and j in (1, 3):
                 ax.set_ylim(*lim)
             ax.set_ylabel(f"{name} ({unit})")
-            ax.grid(True, lw=0.4, alpha=0.6)
-        axes[0, j].set_title(COLUMNS[j].format(w=WINDOW), fontsize="medium")
-        axes[-1, j].set_xlabel("time t (s)")
-    for j in (0, 2, 4):
-        axes[0, j].legend(loc="best", fontsize="small", framealpha=0.85)
-    fig.suptitle(title, fontsize="medium", x=0.01, ha="left")
+        axes[0, j].set_title(COLUMNS[j].format(w=WINDOW))
+        axes[-1, j].set_xlabel("time $t$ (s)")
+    style.legend_below(fig, axes[0, [0, 4]], ncol=3)
+    style.suptitle(fig, title)
     return fig
 
 

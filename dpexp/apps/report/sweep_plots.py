@@ -1,19 +1,26 @@
-"""Metric-against-gain plots from a sweep's ``metrics.csv`` (``dpexp report sweep DIR``).
+"""Metric plots from a sweep's ``metrics.csv`` (``dpexp report sweep DIR``): laws, ships and seas side by
+side, and metrics against the swept gains.
 
-``metrics.csv`` has one row per run: ``job``, ``run_dir``, ``status``, one column per override key (e.g.
-``controller.K2`` = "[4e6,4e6,4e9]", ``sim.seed`` = "3") and one column per metric (dpexp.core.metrics.UNITS).
+``metrics.csv`` has one row per run: ``job``, ``run_dir``, ``status`` (and ``point`` in a swept batched
+grid), one column per override key (e.g. ``controller.K2`` = "[4e6,4e6,4e9]", ``sim.seed`` = "3") and one
+column per metric (dpexp.core.metrics.UNITS).
 
-How the gain axes are chosen:
+How the axes are chosen, among the override columns that vary (``job``, ``point``, ``run_dir`` and
+``status`` never are axes):
 
-- an override column is a *gain* if all its values are numbers; a list is read as its first entry
-  (the surge gain, e.g. K2[0]); if a numeric column whose name ends in ``scale`` varies, it is used
-  instead of the list columns (a sweep that scales a whole gain vector writes such a column);
-- ``sim.seed`` (any key ending in ``seed``) is averaged over: points show mean ± std over seeds;
-- an override with text values (e.g. ``controller`` = proposed, baseline) splits the data into one line
-  (1-D) or one heat map (2-D) per value;
-- one varying gain gives a line plot, two a heat map; more are refused (exit 2).
+- ``sim.seed`` (any key ending in ``seed``) is the replicate axis: averaged over. Each point shows the
+  mean over its seeds and the 95 % Student-t interval of that mean (:func:`dpexp.apps.report.montecarlo.
+  summarize`); the title says over how many seeds;
+- a key is *numeric* if all its values are numbers; a list is read as its first entry (the surge gain,
+  e.g. K2[0]); if a numeric column whose name ends in ``scale`` varies, it is used instead of the list
+  columns (a sweep that scales a whole gain vector writes such a column);
+- any other key is *categorical* (``controller``, ``ship``, ``sea``, ...);
+- no numeric key: means with intervals per category, the law (``controller``) side by side in colour,
+  the single runs as dots; one numeric key: lines with interval bands, one per category; two: heat maps
+  of the mean, one per category; more are refused (exit 2).
 
-Runs whose status is not ``ok`` are left out and counted in the title. Yaw metrics are shown in degrees.
+Runs whose status is not ``ok`` are left out and counted in the title, as are NaN values (a settling time
+that never came), which are left out of the means. Yaw metrics are shown in degrees.
 """
 
 from __future__ import annotations
@@ -24,7 +31,10 @@ from pathlib import Path
 
 import numpy as np
 
-RESERVED = ("job", "run_dir", "status")
+from dpexp.apps.report import sweep_draw as sd
+
+RESERVED = ("job", "run_dir", "status")  # the columns every sweep table has
+INTERNAL = (*RESERVED, "point")  # never an axis: "point" is a batched grid's point index
 DEFAULT_METRICS = ("settling_time", "mean_abs_north", "mean_abs_east", "mean_abs_yaw", "theta_norm")
 
 
@@ -96,7 +106,7 @@ def read_table(directory: Path):
 
 def axes_of(table, units: dict[str, str]) -> tuple[list[str], list[str], list[str]]:
     """(gain columns, categorical columns, seed columns) among the override columns that vary."""
-    overrides = [c for c in table.columns if c not in RESERVED and c not in units]
+    overrides = [c for c in table.columns if c not in INTERNAL and c not in units]
     varying = [c for c in overrides if table[c].nunique() > 1]
     seeds = [c for c in varying if c.endswith("seed")]
     numeric = [c for c in varying if c not in seeds and all(number(v) is not None for v in table[c])]
@@ -116,110 +126,146 @@ def _float(value: str) -> float:
         return math.nan
 
 
-def _values(frame, metric: str) -> np.ndarray:
-    return np.array([_float(v) for v in frame[metric]])
+NAMES = {"settling_time": ("settling time", None), "theta_norm": (r"$\|\hat\Theta\|_F$", "N, N m"),
+         "delta_hat_final": (r"final $\hat\delta$", None), "mean_abs_north": ("mean |north error|", None),
+         "mean_abs_east": ("mean |east error|", None), "mean_abs_yaw": ("mean |yaw error|", None)}
 
 
-def _stats(frame, gains: list[str], metric: str) -> dict[tuple, tuple[float, float, int]]:
-    """Per gain point: mean, std (ddof 1 over seeds; NaN for one run) and count of finite values."""
-    keys = [tuple(number(v) for v in row) for row in frame[gains].itertuples(index=False)]
-    vals = _values(frame, metric)
-    out = {}
-    for key in sorted(set(keys)):
-        sel = vals[[k == key for k in keys]]
-        ok = sel[np.isfinite(sel)]
-        out[key] = (float(ok.mean()) if ok.size else math.nan,
-                    float(ok.std(ddof=1)) if ok.size > 1 else math.nan, int(ok.size))
-    return out
+def metric_label(metric: str, unit: str) -> str:
+    """An axis label for a metric and its display unit: plain words or mathtext, no literal underscore."""
+    name, fixed = NAMES.get(metric, (metric.replace("_", " "), None))
+    unit = (fixed or unit).replace("^2", "$^2$")
+    return f"{name} ({unit})" if unit else name
 
 
-def _line(ax, frame, gain: str, metric: str, units, label: str | None) -> None:
-    stats = _stats(frame, [gain], metric)
-    x = np.array([k[0] for k in stats])
-    mean, std, _ = (np.array(v) for v in zip(*stats.values(), strict=True))
-    y, unit = display(metric, mean, units)
-    e, _ = display(metric, np.nan_to_num(std), units)
-    line = ax.errorbar(x, y, yerr=e if np.any(std > 0) else None, marker="o", ms=4, capsize=3, label=label)
-    missing = ~np.isfinite(y)
-    if missing.any():  # marked on the bottom edge: never settled (or NaN) at these gains
-        what = "never settled" if metric == "settling_time" else "NaN"
-        ax.plot(x[missing], np.zeros(missing.sum()), "x", color=line[0].get_color(), ms=8,
-                transform=ax.get_xaxis_transform(), clip_on=False,
-                label=f"{label}: {what}" if label else what)
-    if x.size > 1 and x.min() > 0 and x.max() / x.min() > 20:
-        ax.set_xscale("log")
-    ax.set_xlabel(_gain_label(gain))
-    ax.set_ylabel(f"{metric} ({unit})")
-    ax.grid(True, lw=0.4, alpha=0.6)
+def computed(stats: dict, seeds: list[str], interval: bool, dropped: int, metric: str) -> str:
+    """What a plot shows, for its title: the mean over how many seeds, the interval, what was left out."""
+    counts = sorted({s.n for s in stats.values()})
+    if counts[-1] <= 1:
+        text = "one run per point, no interval"
+    else:
+        span = f"{counts[0]}" if len(counts) == 1 else f"{counts[0]}-{counts[-1]}"
+        what = "seeds" if seeds else "runs"
+        text = f"mean over {span} {what}" + (f" ({', '.join(seeds)})" if seeds else "")
+        text += ", 95 % CI (Student t)" if interval else ""
+    nan, total = sum(s.n_nan for s in stats.values()), sum(s.n for s in stats.values())
+    if nan:
+        text += (f"; {nan} of {total} runs {'never settled' if metric == 'settling_time' else 'NaN'}, "
+                 "left out of the means")
+    return text + (f"; {dropped} run(s) not ok, left out" if dropped else "")
 
 
-def _gain_label(gain: str) -> str:
-    return gain if gain.endswith("scale") else f"{gain} (first entry if a list)"
+def _keys(frame, columns: list[str], numeric: bool) -> list[tuple]:
+    convert = number if numeric else str
+    return [tuple(convert(v) for v in row) for row in frame[columns].itertuples(index=False)]
 
 
-def _heat(fig, ax, frame, gains: list[str], metric: str, units) -> None:
-    stats = _stats(frame, gains, metric)
-    xs = sorted({k[0] for k in stats})
-    ys = sorted({k[1] for k in stats})
-    grid = np.full((len(ys), len(xs)), np.nan)
-    for (gx, gy), (mean, _, _) in stats.items():
-        grid[ys.index(gy), xs.index(gx)] = mean
-    grid, unit = display(metric, grid, units)
-    ax.set_facecolor("0.85")
-    mesh = ax.pcolormesh(np.arange(len(xs) + 1) - 0.5, np.arange(len(ys) + 1) - 0.5,
-                         np.ma.masked_invalid(grid), cmap="viridis", shading="flat")
-    finite = grid[np.isfinite(grid)]
-    mid = float(np.median(finite)) if finite.size else 0.0
-    for (iy, ix), v in np.ndenumerate(grid):
-        text = f"{v:.3g}" if np.isfinite(v) else ("never" if metric == "settling_time" else "n/a")
-        ax.text(ix, iy, text, ha="center", va="center", fontsize="x-small",
-                color="black" if not np.isfinite(v) or v > mid else "white")
-    ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs], rotation=45)
-    ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys])
-    ax.set_xlabel(_gain_label(gains[0]))
-    ax.set_ylabel(_gain_label(gains[1]))
-    fig.colorbar(mesh, ax=ax, label=f"{metric} ({unit})")
+def _by(keys: list[tuple], values: np.ndarray) -> dict[tuple, np.ndarray]:
+    return {k: values[[key == k for key in keys]] for k in set(keys)}
 
 
-def _groups(table, text: list[str]) -> list[tuple[str | None, object]]:
-    if not text:
-        return [(None, table)]
-    return [(", ".join(f"{c}={v}" for c, v in zip(text, key if isinstance(key, tuple) else (key,),
-                                                      strict=True)), frame)
-            for key, frame in table.groupby(text if len(text) > 1 else text[0], sort=True)]
+def _label(columns: list[str], key: tuple) -> str | None:
+    return ", ".join(f"{sd.key_label(c)} {v}" for c, v in zip(columns, key, strict=True)) or None
+
+
+def _categories(fig, frame, text: list[str], values, metric: str, seeds, dropped) -> str:
+    """The categorical plot (:func:`dpexp.apps.report.sweep_draw.draw_categories`); returns its title."""
+    law = next((c for c in text if c in sd.LAW_KEYS), None)
+    others = [c for c in text if c != law]
+    keys = _keys(frame, [*others, *([law] if law else [])], numeric=False)
+    stats = sd.summaries(keys, values)
+    groups = list(dict.fromkeys(k[:len(others)] for k in stats))
+    laws = list(dict.fromkeys(k[-1] for k in stats)) if law else [None]
+    ax = fig.subplots()
+    sd.draw_categories(ax, groups, laws, stats, _by(keys, values), metric)
+    ax.set_xlabel(" / ".join(sd.key_label(c) for c in others) or "")
+    if law:
+        ax.legend(title=sd.key_label(law))
+    what = " and ".join(sd.key_label(c) for c in text) or "all runs"
+    return f"by {what}: {computed(stats, seeds, True, dropped, metric)}; dots: single runs"
+
+
+def _lines(fig, frame, gain: str, text: list[str], values, metric: str, seeds, dropped) -> str:
+    """One line per category against one numeric key; returns the title."""
+    ax = fig.subplots()
+    cats = _keys(frame, text, numeric=False)
+    gains = _keys(frame, [gain], numeric=True)
+    every = {}
+    for i, cat in enumerate(dict.fromkeys(cats)):
+        sel = np.array([c == cat for c in cats])
+        stats = sd.summaries([g for g, s in zip(gains, sel, strict=True) if s], values[sel])
+        sd.draw_line(ax, stats, f"C{i}", _label(text, cat), metric)
+        every.update({(*cat, *k): v for k, v in stats.items()})
+    ax.set_xlabel(sd.key_label(gain))
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend()
+    return f"against {sd.key_label(gain)}: {computed(every, seeds, True, dropped, metric)}"
+
+
+def _heats(fig, frame, gains: list[str], text: list[str], values, label: str, metric, seeds, dropped
+           ) -> str:
+    """One heat map per category on two numeric keys; returns the title."""
+    cats = _keys(frame, text, numeric=False)
+    points = _keys(frame, gains, numeric=True)
+    order = list(dict.fromkeys(cats))
+    axes = np.atleast_1d(fig.subplots(math.ceil(len(order) / 2), min(2, len(order)), squeeze=False)).ravel()
+    every = {}
+    for cat in order:
+        sel = np.array([c == cat for c in cats])
+        every[cat] = sd.summaries([p for p, s in zip(points, sel, strict=True) if s], values[sel])
+    means = np.array([s.mean for stats in every.values() for s in stats.values()])
+    limits = (float(np.nanmin(means)), float(np.nanmax(means))) if np.isfinite(means).any() else None
+    for ax, cat in zip(axes, order, strict=False):
+        sd.draw_heat(fig, ax, every[cat], metric, label, limits)
+        ax.set_xlabel(sd.key_label(gains[0]))
+        ax.set_ylabel(sd.key_label(gains[1]))
+        ax.set_title(_label(text, cat) or "")
+    for ax in axes[len(order):]:
+        ax.set_visible(False)
+    every = {(*cat, *k): v for cat, stats in every.items() for k, v in stats.items()}
+    axes_text = f"{sd.key_label(gains[0])} and {sd.key_label(gains[1])}"
+    return f"against {axes_text}; cells: {computed(every, seeds, False, dropped, metric)}"
+
+
+def build_metric(table, metric: str, units: dict[str, str], gains, text, seeds, dropped: int):
+    """One metric's figure: categories (no numeric key), lines (one) or heat maps (two); call inside
+    :func:`dpexp.apps.report.style.journal`. Returns the figure."""
+    from dpexp.apps.report import style
+
+    values, unit = display(metric, np.array([_float(v) for v in table[metric]]), units)
+    label = metric_label(metric, unit)
+    cats = len(set(_keys(table, text, numeric=False)))
+    panels = cats if len(gains) == 2 else 1
+    columns = 2 if panels > 1 or (not gains and cats > 6) else 1
+    fig = style.pyplot().figure(figsize=style.figsize(columns, 0.6 + 2.4 * math.ceil(panels / 2)),
+                                layout="constrained")
+    if not gains:
+        title = _categories(fig, table, text, values, metric, seeds, dropped)
+    elif len(gains) == 1:
+        title = _lines(fig, table, gains[0], text, values, metric, seeds, dropped)
+    else:
+        title = _heats(fig, table, gains, text, values, label, metric, seeds, dropped)
+    if len(gains) < 2:
+        fig.axes[0].set_ylabel(label)
+    style.suptitle(fig, f"{label} {title}", columns)
+    return fig
 
 
 def plot_metric(table, metric: str, out: Path, units: dict[str, str], gains, text, seeds,
                 dropped: int) -> list[Path]:
-    """One metric: a line plot (one gain) or heat maps (two gains); PNG and PDF in ``out``."""
-    import matplotlib
+    """:func:`build_metric`'s figure as ``<metric>.png`` (300 dpi) and ``<metric>.pdf`` in ``out``."""
+    from dpexp.apps.report import style
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    groups = _groups(table, text)
-    n = 1 if len(gains) == 1 else len(groups)
-    fig, axes = plt.subplots(1, n, figsize=(6.4 * n, 4.8), layout="constrained", squeeze=False)
-    for i, (label, frame) in enumerate(groups):
-        if len(gains) == 1:
-            _line(axes[0, 0], frame, gains[0], metric, units, label)
-        else:
-            _heat(fig, axes[0, i], frame, gains, metric, units)
-            axes[0, i].set_title(label or "", fontsize="small")
-    if len(gains) == 1 and axes[0, 0].get_legend_handles_labels()[0]:
-        axes[0, 0].legend(fontsize="small")
-    extra = f"; mean ± std over {', '.join(seeds)}" if seeds else ""
-    extra += f"; {dropped} run(s) not ok, left out" if dropped else ""
-    fig.suptitle(f"{metric} against {' and '.join(gains)}{extra}", fontsize="medium")
-    files = [Path(out) / f"{metric}.{ext}" for ext in ("png", "pdf")]
-    for path in files:
-        fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return files
+    with style.journal():
+        fig = build_metric(table, metric, units, gains, text, seeds, dropped)
+        try:
+            return style.save(fig, out, metric)
+        finally:
+            style.pyplot().close(fig)
 
 
 def plot_sweep(directory: Path, metric: str | None = None, out: Path | None = None) -> list[Path]:
-    """Plots of ``metric`` (or the Table 1 metrics and ||Theta||) against the swept gains.
+    """Plots of ``metric`` (or the Table 1 metrics and ||Theta||) by the swept keys, averaged over seeds.
 
     Parameters
     ----------
@@ -241,10 +287,9 @@ def plot_sweep(directory: Path, metric: str | None = None, out: Path | None = No
         raise SweepInputError("sweep: metrics.csv has no metric columns")
     ok = table[table["status"] == "ok"] if "status" in table.columns else table
     gains, text, seeds = axes_of(table, units)
-    if not 1 <= len(gains) <= 2:
-        names = ", ".join(gains) or "none"
-        raise SweepInputError(f"sweep: {len(gains)} numeric override keys vary ({names}); "
-                              "the plots need one (line) or two (heat map)")
+    if len(gains) > 2:
+        raise SweepInputError(f"sweep: {len(gains)} numeric override keys vary ({', '.join(gains)}); "
+                              "the plots need at most two (none: categories, one: lines, two: heat maps)")
     if ok.empty:
         raise SweepInputError("sweep: no run in metrics.csv has status ok")
     out = Path(out) if out is not None else Path(directory) / "plots"

@@ -261,8 +261,8 @@ def figure_info(example: int, runs: dict[str, list], duration: float) -> list[st
     lines = [f"Example {example}: ship {first.attrs.get('ship', '?')}, sea {first.attrs.get('sea', '?')}",
              f"sensors {first.attrs.get('sensors', '?')}, seed 0, horizon {duration:g} s",
              f"wave model: {first.attrs.get('wave_model', '?')}", "",
-             "solid: proposed tau (Hu et al. 2019, eqs. 10-26)",
-             "dashed: baseline tau_com (eqs. 36-37)", "", "Table 1 values (dpexp / paper):"]
+             r"solid: proposed $\tau$ (Hu et al. 2019, eqs. 10-26)",
+             r"dashed: baseline $\tau_\mathrm{com}$ (eqs. 36-37)", "", "Table 1 values (dpexp / paper):"]
     for law in ("proposed", "baseline"):
         m = runs[f"{law}_example{example}"][0].metrics
         i = [c.key for c in CASES].index(f"{law}_example{example}")

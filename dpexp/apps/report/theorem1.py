@@ -168,23 +168,25 @@ def write_csv(path: Path, rows: dict[str, dict]) -> Path:
 
 def _draw(curves: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]], rows: dict[str, dict]):
     """fig_theorem1: V2a(t) and the eq. 32 bound per case (log scale), the bound's limit C/(2 mu) in the
-    titles."""
-    import matplotlib
+    titles (called inside :func:`dpexp.apps.report.style.journal`)."""
+    from dpexp.apps.report import style
+    from dpexp.apps.report.figures import LAW_LABELS
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7), layout="constrained", sharex=True)
+    fig, axes = style.pyplot().subplots(2, 2, figsize=style.figsize(2, 4.6), layout="constrained",
+                                        sharex=True)
     for ax, (key, (t, v, b)) in zip(axes.ravel(), curves.items(), strict=False):
-        ax.semilogy(t, v, label="V2a(t) (eq. 27)")
+        ax.semilogy(t, v, label=r"$V_{2a}(t)$ (eq. 27)")
         ax.semilogy(t, b, "--", label="bound (eq. 32)")
         r = rows[key]
-        ax.set_title(f"{cs.case_by_key(key).label}: C/(2μ) = {r['C'] / (2 * r['mu']):.3g}, "
-                     f"√(C/μ) = {r['bound_z1'] / 1e3:.3g} km")
-        ax.set_xlabel("t (s)")
+        case = cs.case_by_key(key)
+        ax.set_title(f"{LAW_LABELS[case.law]}, Ex. {case.example}: "
+                     f"$C/(2\\mu)$ = {r['C'] / (2 * r['mu']):.3g}, "
+                     f"$\\sqrt{{C/\\mu}}$ = {r['bound_z1'] / 1e3:.3g} km")
+        ax.set_xlabel("time $t$ (s)")
         ax.grid(True, which="both", alpha=0.3)
     axes[0, 0].legend()
-    fig.suptitle("Theorem 1: V2a(t) against its bound (theta* = 0, delta = d* + eps* + c*)")
+    style.suptitle(fig, r"Theorem 1: $V_{2a}(t)$ against its bound ($\theta^* = 0$, "
+                   r"$\delta = d^* + \varepsilon^* + c^*$)")
     return fig
 
 
@@ -253,7 +255,7 @@ def section(rows: dict[str, dict]) -> list[str]:
 
 def write(out: Path, runs: dict[str, list]) -> tuple[list[Path], list[str]]:
     """theorem1.csv, theorem1.md and fig_theorem1.png/.pdf; return the files and report.md's section."""
-    from dpexp.apps.report.figures import write_png_pdf
+    from dpexp.apps.report.style import write_png_pdf
 
     out = Path(out)
     rows, curves = compute(runs)

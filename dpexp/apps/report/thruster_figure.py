@@ -6,7 +6,8 @@ Columns: the force and moment the law commands (``/tau``) and the one the thrust
 of the run (the rest on its own scale: after the approach the forces are tens of times smaller); then
 each thruster's thrust (``/actuators/thrust``) against its limits +-``/actuators/thrust_max`` over the
 first :data:`WINDOW` seconds, two columns of thrusters. Grey bands: a thrust limit of the allocation is
-active (``/actuators/saturated``). SI in the file, kN and MN m on the axes.
+active (``/actuators/saturated``). SI in the file, kN and kN m on the axes
+(:mod:`dpexp.apps.report.style`).
 """
 
 from __future__ import annotations
@@ -15,26 +16,28 @@ from pathlib import Path
 
 import numpy as np
 
-from dpexp.apps.report.figures import write_png_pdf
+from dpexp.apps.report import style
+from dpexp.apps.report.style import write_png_pdf
 from dpexp.io.store import RunResult
 
 WINDOW = 40.0  # s: the approach, where the thrust limits bite (saturation ends after 7 s at scale 0.3)
-TAU = {"color": "C0", "lw": 1.3, "label": "commanded τ (law)"}
-APPLIED = {"color": "C3", "lw": 1.1, "ls": "--", "label": "applied u = B(α) T (thrusters)"}
-THRUST = {"color": "C2", "lw": 1.2, "label": "thrust T_i"}
-LIMIT = {"color": "k", "lw": 0.9, "ls": ":", "label": "± T_max,i"}
+TAU = {"color": "C0", "lw": 1.0, "label": r"commanded $\tau$ (law)"}
+APPLIED = {"color": "C3", "lw": 0.9, "ls": "--", "label": r"applied $u = B(\alpha)\,T$ (thrusters)"}
+THRUST = {"color": "C2", "lw": 1.0, "label": "thrust $T_i$"}
+LIMIT = {"color": "k", "lw": 0.8, "ls": ":", "label": r"$\pm T_{\max,i}$"}
 SAT = {"color": "0.85", "zorder": 0, "label": "thrust limit active"}
-DOFS = (("surge τ₁, u₁", "kN", 1e-3), ("sway τ₂, u₂", "kN", 1e-3), ("yaw τ₃, u₃", "MN m", 1e-6))
+DOFS = tuple((f"{dof} $\\tau_{i + 1}$, $u_{i + 1}$", unit, style.FORCE_SCALE)
+             for i, (dof, unit) in enumerate(zip(("surge", "sway", "yaw"), style.FORCE_UNITS, strict=True)))
 
 
 def thruster_names(config: str) -> list[str]:
-    """'T<i> <type> (x, y m)' for each thruster in service, in the logged order (ship.thrusters less
+    """'T<i> <type> (x, y) m' for each thruster in service, in the logged order (ship.thrusters less
     actuators.failed), from a run's stored config."""
     from omegaconf import OmegaConf
 
     c = OmegaConf.create(config)
     failed = set(c.actuators.get("failed", []) or [])
-    return [f"T{i + 1} {t.type} (x {t.x:g}, y {t.y:g} m)" for i, t in enumerate(c.ship.thrusters)
+    return [f"T{i + 1} {t.type} ({t.x:g}, {t.y:g}) m" for i, t in enumerate(c.ship.thrusters)
             if i not in failed]
 
 
@@ -64,10 +67,8 @@ def _forces(axes, run: RunResult, spans: list[tuple[float, float]]) -> None:
             ax.plot(t[keep], s["actuators/tau_applied"][keep, i] * scale, **APPLIED)
             _shade(ax, spans, float(t[keep][0]), float(t[keep][-1]))
             ax.set_ylabel(f"{name} ({unit})")
-            ax.grid(True, lw=0.4, alpha=0.6)
-        axes[0][j].set_title(f"force, first {WINDOW:g} s" if j == 0 else f"force, {WINDOW:g} s to the end",
-                             fontsize="medium")
-        axes[len(DOFS) - 1][j].set_xlabel("time t (s)")
+        axes[0][j].set_title(f"force, first {WINDOW:g} s" if j == 0 else f"force, {WINDOW:g} s to the end")
+        axes[len(DOFS) - 1][j].set_xlabel("time $t$ (s)")
 
 
 def _thrusts(axes, run: RunResult, spans: list[tuple[float, float]]) -> None:
@@ -85,26 +86,21 @@ def _thrusts(axes, run: RunResult, spans: list[tuple[float, float]]) -> None:
             ax.axhline(sign * tmax[k], **{**LIMIT, "label": LIMIT["label"] if sign > 0 else None})
         _shade(ax, spans, 0.0, WINDOW)
         ax.set_ylim(-1.15 * tmax[k], 1.15 * tmax[k])
-        ax.set_ylabel(f"{name.split()[0]} thrust (kN)")
-        ax.set_title(f"{name}, max {tmax[k]:.0f} kN", fontsize="small")
-        ax.grid(True, lw=0.4, alpha=0.6)
+        ax.set_ylabel(f"$T_{{{name.split()[0][1:]}}}$ (kN)")
+        ax.set_title(f"{name}\nmax {tmax[k]:.0f} kN", fontsize="small")
     for col in (2, 3):
         used = [r for r in range(rows) if (col - 2) * rows + r < len(names)]
-        axes[used[-1]][col].set_xlabel("time t (s)")
+        axes[used[-1]][col].set_xlabel("time $t$ (s)")
 
 
 def build_thruster_figure(run: RunResult, title: str):
     """The figure (see the module docstring) of one thruster run: max(3, ceil(n/2)) rows x 4 columns."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     s = run.signals
     spans = saturated_spans(s["time"], s["actuators/saturated"])
     n = s["actuators/thrust"].shape[1]
     rows = max(len(DOFS), (n + 1) // 2)
-    fig, axes = plt.subplots(rows, 4, figsize=(20, 2.9 * rows + 1.2), layout="constrained", squeeze=False)
+    fig, axes = style.pyplot().subplots(rows, 4, figsize=style.figsize(2, 1.5 * rows + 0.9),
+                                        layout="constrained", squeeze=False)
     used = {(i, j) for i in range(len(DOFS)) for j in (0, 1)}
     used |= {(k % ((n + 1) // 2), 2 + k // ((n + 1) // 2)) for k in range(n)}
     for i in range(rows):
@@ -112,9 +108,8 @@ def build_thruster_figure(run: RunResult, title: str):
             axes[i][j].set_visible((i, j) in used)
     _forces(axes, run, spans)
     _thrusts(axes, run, spans)
-    axes[0][0].legend(loc="best", fontsize="small", framealpha=0.85)
-    axes[0][2].legend(loc="upper right", fontsize="small", framealpha=0.85)
-    fig.suptitle(title, fontsize="medium", x=0.01, ha="left")
+    style.legend_below(fig, [axes[0][0], axes[0][2]], ncol=3)
+    style.suptitle(fig, title)
     return fig
 
 

@@ -247,8 +247,8 @@ def section(out: Path, cells: dict[str, dict[str, Cell]], runs: dict[str, list],
 
 def _title(run, case: cs.Case, cells: dict[str, Cell]) -> str:
     sat = ours_text(R["saturation_fraction"], cells["saturation_fraction"])
-    return (f"Thrusters: {case.label} ({case.key}, seed 0; ship {run.attrs.get('ship', '?')}, sea "
-            f"{run.attrs.get('sea', '?')}, QP allocation, thrust_scale {scale_of(case):g}). Saturated "
+    return (f"Thrusters: {case.label} (seed 0; ship {run.attrs.get('ship', '?')}, sea "
+            f"{run.attrs.get('sea', '?')}, QP allocation, thrust scale {scale_of(case):g}). Saturated "
             f"{sat} % of the run; settling {ours_text(R['settling_time'], cells['settling_time'])} s "
             f"(ideal actuator {ours_text(R['settling_time'], cells['ideal_settling_time'])} s).")
 
