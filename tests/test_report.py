@@ -22,7 +22,7 @@ def _csv(path: Path) -> dict[tuple[str, str, str], dict[str, str]]:
 
 def test_writes_every_file(report_dir: Path) -> None:
     names = ["table1.csv", "table1.md", "table1.tex", "report.md", "fig1.png", "fig1.pdf", "fig2.png",
-             "fig2.pdf", *[f"fig{n}_{p}.png" for n in (1, 2) for p in "ABCDE"]]
+             "fig2.pdf", *[f"fig{n}_{p}.{e}" for n in (1, 2) for p in "ABCDE" for e in ("png", "pdf")]]
     for name in names:
         assert (report_dir / name).stat().st_size > 1000 or name.startswith("table1"), name
     for case in cases.CASES:
@@ -91,8 +91,8 @@ def test_figures_have_every_panel_with_data_and_units(report_dir: Path) -> None:
 
     runs = {law: load_run(report_dir / f"{law}_example1") for law in ("proposed", "baseline")}
     fig = figures.build_figure(runs, ["info"])
-    subfigs = fig.subfigs
-    assert len(subfigs) == 6
+    subfigs = [sub for row in fig.subfigs for sub in row.subfigs]  # three rows of two
+    assert len(fig.subfigs) == 3 and len(subfigs) == 6
     for key, sub in zip(figures.PANELS, subfigs, strict=False):
         assert sub._suptitle.get_text().startswith(key)
         axes = sub.axes
@@ -102,8 +102,11 @@ def test_figures_have_every_panel_with_data_and_units(report_dir: Path) -> None:
             data = [ln for ln in ax.get_lines() if ln.get_linestyle() in ("-", "--")]
             assert {ln.get_linestyle() for ln in data} >= {"-", "--"}, key
             assert all(np.isfinite(ln.get_ydata()).any() for ln in data)
-        assert axes[-1].get_xlabel() == "time t (s)"
-        assert axes[0].get_legend() is not None
+        assert axes[-1].get_xlabel() == "time $t$ (s)"
+        assert not sub.legends  # the composite's one legend is in the information box
+    (legend,) = subfigs[5].legends
+    assert {t.get_text() for t in legend.get_texts()} >= {"settling band (Table 1)",
+                                                          r"proposed $\tau$ (eqs. 10-26)"}
     import matplotlib.pyplot as plt
 
     plt.close(fig)

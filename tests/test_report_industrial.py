@@ -75,15 +75,16 @@ def test_observer_figure_has_its_panels_with_data_and_units(report_dir: Path) ->
         assert ax.get_ylabel().endswith(")") and "(" in ax.get_ylabel()
         assert all(np.isfinite(ln.get_ydata()).all() for ln in ax.get_lines())
         assert len(ax.get_lines()) >= 2
-    assert [ax.get_xlabel() for ax in axes[-1]] == ["time t (s)"] * 5
-    assert [axes[i, 0].get_ylabel() for i in range(3)] == ["x (m)", "y (m)", "ψ (deg)"]
-    assert [axes[i, 2].get_ylabel() for i in range(3)] == ["u (m/s)", "v (m/s)", "r (deg/s)"]
-    assert [axes[i, 4].get_ylabel() for i in range(3)] == ["b_N (kN)", "b_E (kN)", "b_ψ (kN m)"]
+    assert [ax.get_xlabel() for ax in axes[-1]] == ["time $t$ (s)"] * 5
+    assert [axes[i, 0].get_ylabel() for i in range(3)] == ["$x$ (m)", "$y$ (m)", r"$\psi$ (deg)"]
+    assert [axes[i, 2].get_ylabel() for i in range(3)] == ["$u$ (m/s)", "$v$ (m/s)", "$r$ (deg/s)"]
+    assert [axes[i, 4].get_ylabel() for i in range(3)] == ["$b_N$ (kN)", "$b_E$ (kN)", r"$b_\psi$ (kN m)"]
     labels = {ln.get_label() for ln in axes[0, 0].get_lines()}
     assert {"measurement (raw)", "true (low-frequency)", "observer estimate"} <= labels
-    hat = [ln for ln in axes[0, 4].get_lines() if ln.get_label() == "observer b̂"][0]
+    hat = [ln for ln in axes[0, 4].get_lines() if ln.get_label() == r"observer $\hat b$"][0]
     assert np.allclose(hat.get_ydata(), run["observer/b_hat"][:, 0] / 1e3)
-    assert all(axes[0, j].get_legend() is not None for j in (0, 2, 4))
+    (legend,) = fig.legends  # one, below the figure
+    assert {"measurement (raw)", r"observer $\hat b$"} <= {t.get_text() for t in legend.get_texts()}
     plt.close(fig)
 
 

@@ -183,6 +183,7 @@ def test_figure_bands_are_drawn(report_dir: Path, tmp_path: Path) -> None:
     assert n == 2 and set(band) == set(figures.PANELS) and np.all(band["B"][1] == 0.0)
     runs = {law: load_run(report_dir / f"{law}_example1") for law in ("proposed", "baseline")}
     fig = figures.build_figure(runs, ["info"], {"proposed": band})
-    for sub in fig.subfigs[:5]:
+    panels = [sub for row in fig.subfigs for sub in row.subfigs][:5]  # three rows of two; the sixth: info
+    for sub in panels:
         assert any(isinstance(c, mcoll.PolyCollection) for c in sub.axes[0].collections)
     plt.close(fig)

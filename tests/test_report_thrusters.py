@@ -93,10 +93,10 @@ def test_thruster_figure_has_its_panels_with_data_and_units(report_dir: Path) ->
     for ax in axes.ravel():
         assert ax.get_ylabel().endswith(")") and "(" in ax.get_ylabel()
         assert all(np.isfinite(ln.get_ydata()).all() and len(ln.get_ydata()) for ln in ax.get_lines())
-    assert [ax.get_xlabel() for ax in axes[-1]] == ["time t (s)"] * 4
-    assert [axes[i, 0].get_ylabel() for i in range(3)] == ["surge τ₁, u₁ (kN)", "sway τ₂, u₂ (kN)",
-                                                          "yaw τ₃, u₃ (MN m)"]
-    for i, scale in enumerate((1e-3, 1e-3, 1e-6)):
+    assert [ax.get_xlabel() for ax in axes[-1]] == ["time $t$ (s)"] * 4
+    assert [axes[i, 0].get_ylabel() for i in range(3)] == [
+        r"surge $\tau_1$, $u_1$ (kN)", r"sway $\tau_2$, $u_2$ (kN)", r"yaw $\tau_3$, $u_3$ (kN m)"]
+    for i, scale in enumerate((1e-3, 1e-3, 1e-3)):
         tau, applied = axes[i, 0].get_lines()[:2]
         assert np.allclose(tau.get_ydata(), run["tau"][t <= WINDOW, i] * scale)
         assert np.allclose(applied.get_ydata(), run["actuators/tau_applied"][t <= WINDOW, i] * scale)
@@ -104,12 +104,13 @@ def test_thruster_figure_has_its_panels_with_data_and_units(report_dir: Path) ->
     tmax = run["actuators/thrust_max"] / 1e3
     for k in range(6):
         ax = axes[k % 3, 2 + k // 3]
-        assert ax.get_ylabel() == f"T{k + 1} thrust (kN)"
+        assert ax.get_ylabel() == f"$T_{{{k + 1}}}$ (kN)"
         thrust, *limits = ax.get_lines()
         assert np.allclose(thrust.get_ydata(), run["actuators/thrust"][t <= WINDOW, k] / 1e3)
         assert sorted(float(ln.get_ydata()[0]) for ln in limits) == pytest.approx([-tmax[k], tmax[k]])
         assert ax.patches  # the weak vessel saturates in its first seconds: shaded
-    assert axes[0, 0].get_legend() is not None and axes[0, 2].get_legend() is not None
+    (legend,) = fig.legends  # one, below the figure, for the force and the thrust columns
+    assert {"thrust $T_i$", r"commanded $\tau$ (law)"} <= {t.get_text() for t in legend.get_texts()}
     plt.close(fig)
     fig = build_thruster_figure(load_run(report_dir / "pid_observer_thrusters_example2"), "title")
     assert len(_visible(fig)) == 6 + 8 and len(fig.axes) == 4 * 4  # eight azimuths: four rows
@@ -124,7 +125,7 @@ def test_spans_names_and_scales() -> None:
     config = OmegaConf.to_yaml({"actuators": {"failed": [1]}, "ship": {"thrusters": [
         {"type": "tunnel", "x": 30.0, "y": 0.0}, {"type": "main", "x": -35.0, "y": 8.0},
         {"type": "main", "x": -35.0, "y": -8.0}]}})
-    assert thruster_names(config) == ["T1 tunnel (x 30, y 0 m)", "T3 main (x -35, y -8 m)"]
+    assert thruster_names(config) == ["T1 tunnel (30, 0) m", "T3 main (-35, -8) m"]
     weak = next(c for c in thrusters.CASES if c.key == thrusters.FIGURE_CASE)
     assert thrusters.scale_of(weak) == thrusters.WEAK_SCALE and thrusters.full_size(weak).feed[-1] == (
         "actuators.allocation=qp")

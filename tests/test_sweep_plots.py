@@ -38,7 +38,8 @@ def _laws_by_ship(path: Path) -> Path:
             for seed in range(5):
                 never = law == "baseline" and ship == "semisub"
                 rows.append({"job": len(rows), "run_dir": str(len(rows)), "status": "ok", "controller": law,
-                             "ship": ship, "sim.seed": seed, "settling_time": "" if never else base + extra + seed,
+                             "ship": ship, "sim.seed": seed,
+                             "settling_time": "" if never else base + extra + seed,
                              "mean_abs_yaw": math.radians(0.1 * (1 + seed))})
     return _write(path, rows)
 
@@ -51,7 +52,8 @@ def _grid(path: Path, seeds: int = 4) -> Path:
         for point, k2 in enumerate((0.5, 1.0, 2.0, 4.0)):
             for seed in range(seeds):
                 rows.append({"job": job, "point": point, "run_dir": f"{job}/{point}", "status": "ok",
-                             "controller": law, "grid": "k2_scale", "controller.K2_scale": k2, "sim.seed": seed,
+                             "controller": law, "grid": "k2_scale", "controller.K2_scale": k2,
+                             "sim.seed": seed,
                              "settling_time": 100.0 / k2 + seed + 20.0 * job})
     return _write(path, rows)
 
@@ -60,7 +62,8 @@ def _figure(directory: Path, metric: str = "settling_time"):
     table = sweep_plots.read_table(directory)
     ok = table[table["status"] == "ok"]
     gains, text, seeds = sweep_plots.axes_of(table, UNITS)
-    return style.pyplot(), sweep_plots.build_metric(ok, metric, UNITS, gains, text, seeds, len(table) - len(ok))
+    fig = sweep_plots.build_metric(ok, metric, UNITS, gains, text, seeds, len(table) - len(ok))
+    return style.pyplot(), fig
 
 
 def _title(fig) -> str:

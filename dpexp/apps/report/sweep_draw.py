@@ -1,5 +1,6 @@
-"""The drawing of ``dpexp report sweep``: statistics over seeds per point of a sweep and the three kinds
-of axes (:mod:`dpexp.apps.report.sweep_plots` chooses which).
+"""The drawing of ``dpexp report sweep``: axis labels and titles (mathtext, what was computed), statistics
+over seeds per point of a sweep, and the three kinds of axes (:mod:`dpexp.apps.report.sweep_plots`
+chooses which).
 
 - :func:`draw_categories`: no numeric swept key. One position per value of the categorical keys (law,
   ship, sea, ...), the law (``controller``) side by side in colour inside each group of the others; a
@@ -32,6 +33,35 @@ def key_label(key: str) -> str:
     if key in KEY_LABELS:
         return KEY_LABELS[key]
     return key.replace("_", " ")
+
+
+NAMES = {"settling_time": ("settling time", None), "theta_norm": (r"$\|\hat\Theta\|_F$", "N, N m"),
+         "delta_hat_final": (r"final $\hat\delta$", None), "mean_abs_north": ("mean |north error|", None),
+         "mean_abs_east": ("mean |east error|", None), "mean_abs_yaw": ("mean |yaw error|", None)}
+
+
+def metric_label(metric: str, unit: str) -> str:
+    """An axis label for a metric and its display unit: plain words or mathtext, no literal underscore."""
+    name, fixed = NAMES.get(metric, (metric.replace("_", " "), None))
+    unit = (fixed or unit).replace("^2", "$^2$")
+    return f"{name} ({unit})" if unit else name
+
+
+def computed(stats: dict, seeds: list[str], interval: bool, dropped: int, metric: str) -> str:
+    """What a plot shows, for its title: the mean over how many seeds, the interval, what was left out."""
+    counts = sorted({s.n for s in stats.values()})
+    if counts[-1] <= 1:
+        text = "one run per point, no interval"
+    else:
+        span = f"{counts[0]}" if len(counts) == 1 else f"{counts[0]}-{counts[-1]}"
+        what = "seeds" if seeds else "runs"
+        text = f"mean over {span} {what}" + (f" ({', '.join(seeds)})" if seeds else "")
+        text += ", 95 % CI (Student t)" if interval else ""
+    nan, total = sum(s.n_nan for s in stats.values()), sum(s.n for s in stats.values())
+    if nan:
+        text += (f"; {nan} of {total} runs {'never settled' if metric == 'settling_time' else 'NaN'}, "
+                 "left out of the means")
+    return text + (f"; {dropped} run(s) not ok, left out" if dropped else "")
 
 
 def summaries(keys: list[tuple], values: np.ndarray) -> dict[tuple, mc.Summary]:

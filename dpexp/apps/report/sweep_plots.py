@@ -126,35 +126,6 @@ def _float(value: str) -> float:
         return math.nan
 
 
-NAMES = {"settling_time": ("settling time", None), "theta_norm": (r"$\|\hat\Theta\|_F$", "N, N m"),
-         "delta_hat_final": (r"final $\hat\delta$", None), "mean_abs_north": ("mean |north error|", None),
-         "mean_abs_east": ("mean |east error|", None), "mean_abs_yaw": ("mean |yaw error|", None)}
-
-
-def metric_label(metric: str, unit: str) -> str:
-    """An axis label for a metric and its display unit: plain words or mathtext, no literal underscore."""
-    name, fixed = NAMES.get(metric, (metric.replace("_", " "), None))
-    unit = (fixed or unit).replace("^2", "$^2$")
-    return f"{name} ({unit})" if unit else name
-
-
-def computed(stats: dict, seeds: list[str], interval: bool, dropped: int, metric: str) -> str:
-    """What a plot shows, for its title: the mean over how many seeds, the interval, what was left out."""
-    counts = sorted({s.n for s in stats.values()})
-    if counts[-1] <= 1:
-        text = "one run per point, no interval"
-    else:
-        span = f"{counts[0]}" if len(counts) == 1 else f"{counts[0]}-{counts[-1]}"
-        what = "seeds" if seeds else "runs"
-        text = f"mean over {span} {what}" + (f" ({', '.join(seeds)})" if seeds else "")
-        text += ", 95 % CI (Student t)" if interval else ""
-    nan, total = sum(s.n_nan for s in stats.values()), sum(s.n for s in stats.values())
-    if nan:
-        text += (f"; {nan} of {total} runs {'never settled' if metric == 'settling_time' else 'NaN'}, "
-                 "left out of the means")
-    return text + (f"; {dropped} run(s) not ok, left out" if dropped else "")
-
-
 def _keys(frame, columns: list[str], numeric: bool) -> list[tuple]:
     convert = number if numeric else str
     return [tuple(convert(v) for v in row) for row in frame[columns].itertuples(index=False)]
@@ -182,7 +153,7 @@ def _categories(fig, frame, text: list[str], values, metric: str, seeds, dropped
     if law:
         ax.legend(title=sd.key_label(law))
     what = " and ".join(sd.key_label(c) for c in text) or "all runs"
-    return f"by {what}: {computed(stats, seeds, True, dropped, metric)}; dots: single runs"
+    return f"by {what}: {sd.computed(stats, seeds, True, dropped, metric)}; dots: single runs"
 
 
 def _lines(fig, frame, gain: str, text: list[str], values, metric: str, seeds, dropped) -> str:
@@ -199,7 +170,7 @@ def _lines(fig, frame, gain: str, text: list[str], values, metric: str, seeds, d
     ax.set_xlabel(sd.key_label(gain))
     if ax.get_legend_handles_labels()[0]:
         ax.legend()
-    return f"against {sd.key_label(gain)}: {computed(every, seeds, True, dropped, metric)}"
+    return f"against {sd.key_label(gain)}: {sd.computed(every, seeds, True, dropped, metric)}"
 
 
 def _heats(fig, frame, gains: list[str], text: list[str], values, label: str, metric, seeds, dropped
@@ -224,7 +195,7 @@ def _heats(fig, frame, gains: list[str], text: list[str], values, label: str, me
         ax.set_visible(False)
     every = {(*cat, *k): v for cat, stats in every.items() for k, v in stats.items()}
     axes_text = f"{sd.key_label(gains[0])} and {sd.key_label(gains[1])}"
-    return f"against {axes_text}; cells: {computed(every, seeds, False, dropped, metric)}"
+    return f"against {axes_text}; cells: {sd.computed(every, seeds, False, dropped, metric)}"
 
 
 def build_metric(table, metric: str, units: dict[str, str], gains, text, seeds, dropped: int):
@@ -233,7 +204,7 @@ def build_metric(table, metric: str, units: dict[str, str], gains, text, seeds, 
     from dpexp.apps.report import style
 
     values, unit = display(metric, np.array([_float(v) for v in table[metric]]), units)
-    label = metric_label(metric, unit)
+    label = sd.metric_label(metric, unit)
     cats = len(set(_keys(table, text, numeric=False)))
     panels = cats if len(gains) == 2 else 1
     columns = 2 if panels > 1 or (not gains and cats > 6) else 1
