@@ -1,5 +1,5 @@
 """The ``dpexp`` command line: ``run`` (a Hydra app), ``ship import-mss``, ``ship convert``,
-``sweep collect``, ``report``, ``capability``, ``version``.
+``sweep collect``, ``report``, ``capability``, ``tune``, ``version``.
 
 Bad input is caught before Hydra creates anything: the overrides are composed and validated here first,
 so an error is one line on stderr, exit code 2, and no run directory content.
@@ -31,6 +31,9 @@ commands:
   capability [-m] [overrides]
                              static and dynamic DP capability per direction -> capability.csv/.png/.md
                              (-m controller=pid,proposed: several laws on one plot)
+  tune [tune=NAME] [tune.n_trials=N] [tune.storage=URL] [overrides]
+                             an Optuna study (SQLite under tune.out, or any RDB URL)
+                             -> trials.csv, best.yaml (or the Pareto set), figures
   version                    print the version
 """
 _NO_CHECK = {"--cfg", "-c", "--help", "-h", "--hydra-help", "--info", "-i", "--shell-completion", "-sc",
@@ -193,6 +196,16 @@ def _capability(args: list[str]) -> int:
         raise BadInputError(str(err)) from None
 
 
+def _tune(args: list[str]) -> int:
+    from dpexp.apps.tune_main import main as tune_main
+    from dpexp.apps.tune_space import TuneInputError
+
+    try:
+        return tune_main(args)
+    except TuneInputError as err:
+        raise BadInputError(str(err)) from None
+
+
 _INTERRUPTED: list[bool] = []  # set by the SIGINT handler, even where Python swallows the interrupt
 
 
@@ -254,7 +267,8 @@ def main(argv: list[str] | None = None) -> int:
         print(USAGE, end="")
         return 0
     cmd, rest = args[0], args[1:]
-    commands = {"run": _run, "ship": _ship, "sweep": _sweep, "report": _report, "capability": _capability}
+    commands = {"run": _run, "ship": _ship, "sweep": _sweep, "report": _report, "capability": _capability,
+                "tune": _tune}
     handlers = None
     saved = os.environ.get("HYDRA_FULL_ERROR")
     debug = saved == "1"

@@ -11,6 +11,9 @@ defaults:
   - experiment: null    # experiment=example1 | example2 (experiment files list only what they change)
   - grid: null          # grid=NAME: a batched gain grid inside one job (dpexp/conf/grid/)
   - capability: null    # capability=default: a DP capability study's settings (dpexp/conf/capability/)
+  - tune: null          # tune=NAME: an Optuna study's settings (dpexp tune; dpexp/conf/tune/)
+
+objective: null         # a metric (or a sum, a+b) the job returns to a Hydra sweeper (dpexp run objective=...)
 
 paths:
   runs: runs            # relative to the working directory

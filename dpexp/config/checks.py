@@ -35,6 +35,7 @@ from dpexp.config.schema import (
     Config,
     GridConfig,
     SimConfig,
+    TuneConfig,
 )
 from dpexp.config.ship_checks import check_ship
 from dpexp.numerics.component import FEEDS, ComponentError, feeds
@@ -42,6 +43,7 @@ from dpexp.numerics.component import FEEDS, ComponentError, feeds
 MATRICES = ("ship.M", "ship.D")
 GRID_MODES = ("product", "zip")
 CAPABILITY_DRIFT = ("newman", "mean")  # capability.drift: sea.waves.newman true | false in its runs
+TUNE_SAMPLERS = ("auto", "tpe", "nsga2", "random")  # tune.sampler (dpexp.apps.tune_study)
 
 
 def check_values(cfg: Config) -> None:
@@ -54,7 +56,8 @@ def check_values(cfg: Config) -> None:
         if value not in allowed:
             raise ConfigError(f"{key}: {show(value)} is not allowed; allowed: {', '.join(allowed)}")
     for f in dataclasses.fields(cfg):
-        if f.name not in ("grid", "capability", "controller", "loads", "actuators", "sensors"):
+        if f.name not in ("grid", "capability", "tune", "objective", "controller", "loads", "actuators",
+                          "sensors"):
             check_ranges(getattr(cfg, f.name), f.name)
     check_ship(cfg.ship)
     _check_sim(cfg.sim)
@@ -69,6 +72,8 @@ def check_values(cfg: Config) -> None:
         check_grid(cfg.grid, cfg)
     if cfg.capability is not None:
         check_capability(cfg.capability)
+    if cfg.tune is not None:
+        check_tune(cfg.tune)
 
 
 def check_ranges(node: Any, path: str) -> None:
@@ -262,3 +267,19 @@ def check_capability(cap: CapabilityConfig) -> None:
     if cap.drift not in CAPABILITY_DRIFT:
         raise ConfigError(f"capability.drift: {show(cap.drift)} is not allowed; allowed: "
                           f"{', '.join(CAPABILITY_DRIFT)}")
+
+
+def check_tune(tune: TuneConfig) -> None:
+    """A study's numbers, its sampler, its name and its out directory (its search space, objectives and
+    constraints need the composed config: dpexp.apps.tune_space, dpexp.apps.tune_objective)."""
+    check_ranges(tune, "tune")
+    if tune.sampler not in TUNE_SAMPLERS:
+        raise ConfigError(f"tune.sampler: {show(tune.sampler)} is not allowed; allowed: "
+                          f"{', '.join(TUNE_SAMPLERS)}")
+    if not tune.study.strip():
+        raise ConfigError("tune.study: empty name; allowed: a name such as example1_settling")
+    if not tune.out.strip():
+        raise ConfigError("tune.out: empty path; allowed: a directory, e.g. runs/tune/NAME")
+    if tune.storage is not None and not tune.storage.strip():
+        raise ConfigError("tune.storage: empty URL; allowed: null (SQLite under tune.out) or an RDB URL such "
+                          "as postgresql://user@host/db")

@@ -118,6 +118,12 @@ RANGES: dict[str, Range] = {
     "capability.max_heading": Range(0.0, 180.0, "deg", open_low=True),
     "capability.dynamic_factor": Range(1.0, 10.0, "", "DNV-ST-0111 Level 1: 1.25"),
     "capability.tol": Range(1e-3, 11.0, "levels", "the dynamic bisection's width (at most 14 rounds)"),
+    # tune (dpexp/conf/tune/); its space and objectives: dpexp.apps.tune_space, dpexp.apps.tune_objective
+    "tune.n_trials": Range(1, 100_000, "", "the study's total number of trials"),
+    "tune.batch": Range(1, 4096, "", "trials asked and run at once"),
+    "tune.seed": Range(0, MAX_SEED, "", "the sampler's seed"),
+    "tune.seeds": Range(1, 1000, "", "runs per trial, their metrics averaged"),
+    "tune.stale_after": Range(1.0, 1e7, "s", "a running trial of another machine older than this is lost"),
 }
 LENGTHS: dict[str, int] = {"controller.center_low": 6, "controller.center_high": 6}  # other lists: 3
 

@@ -172,6 +172,25 @@ class CapabilityConfig:
     drift: str = "newman"  # wave drift of the time-domain runs: newman (slowly varying) | mean
 
 
+@dataclass
+class TuneConfig:
+    """An Optuna study (``dpexp tune``; dpexp.apps.tune_main): its search space, objectives and constraints
+    are checked by dpexp.apps.tune_space and dpexp.apps.tune_objective against the composed config."""
+
+    study: str = MISSING  # the study's name in its storage
+    params: dict[str, Any] = MISSING  # config key -> {low, high, log, step, type} or {choices: [...]}
+    objectives: list[Any] = MISSING  # [{metric, direction, target}], one for a single-objective study
+    constraints: list[Any] = field(default_factory=list)  # [{metric, max | min}]: violated = infeasible
+    n_trials: int = 64  # the study's total: finished trials (complete, pruned, failed) counted
+    batch: int = 8  # trials asked at once and run side by side (dpexp.apps.batch.run_many)
+    sampler: str = "auto"  # auto (tpe, nsga2 for several objectives) | tpe | nsga2 | random
+    seed: int = 0  # the sampler's seed (with the number of trials so far: reproducible after a resume)
+    seeds: int = 1  # runs per trial, sim.seed + 0, 1, ...; their metrics averaged
+    out: str = "runs/tune/${tune.study}"  # trials/, trials.csv, best.yaml, the figures, study.db
+    storage: Optional[str] = None  # noqa: UP045 - an Optuna RDB URL; null: sqlite:///<out>/study.db
+    stale_after: float = 3600.0  # s: a trial of another machine still running this long is taken as lost
+
+
 @dataclass(kw_only=True)
 class NoObserver:
     """``observer=none`` (the default): no observer; a law is fed the paper's signals."""
@@ -193,6 +212,8 @@ class Config:
     store: StoreConfig
     grid: Optional[GridConfig] = None  # noqa: UP045
     capability: Optional[CapabilityConfig] = None  # noqa: UP045
+    tune: Optional[TuneConfig] = None  # noqa: UP045
+    objective: Optional[str] = None  # noqa: UP045 - a metric the Hydra job returns (dpexp run objective=...)
     loads: dict[str, Any] = field(default_factory=dict)  # extra loads: name -> its component's schema
     actuators: Any = field(default_factory=IdealActuatorConfig)  # its component's schema
     observer: Any = field(default_factory=NoObserver)  # NoObserver, or its component's schema
@@ -217,7 +238,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "sea.waves.rao_method": ("complex", "mss"),
     "sea.waves.drift_method": ("interp", "mss_floor"),
 }
-OPTIONAL_GROUPS: dict[str, type] = {"grid": GridConfig, "capability": CapabilityConfig}
+OPTIONAL_GROUPS: dict[str, type] = {"grid": GridConfig, "capability": CapabilityConfig, "tune": TuneConfig}
 
 
 MAX_GRID_POINTS = 100_000  # points of one grid (each is validated, then run in one process)

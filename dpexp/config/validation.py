@@ -128,7 +128,7 @@ def validate(cfg: DictConfig | dict) -> Config:
     from dpexp.config.checks import check_values
 
     cfg = _plain(cfg)
-    allowed = [*GROUPS, "controller", *OPTIONAL_GROUPS, "loads", "actuators", "observer"]
+    allowed = [*GROUPS, "controller", *OPTIONAL_GROUPS, "loads", "actuators", "observer", "objective"]
     for key in cfg:
         if key not in allowed:
             raise ConfigError(f"{key}: unknown key; allowed: {', '.join(allowed)}")
@@ -145,6 +145,8 @@ def validate(cfg: DictConfig | dict) -> Config:
     for group, schema in OPTIONAL_GROUPS.items():
         if cfg.get(group) is not None:
             parts[group] = _build(cfg[group], schema, group)
+    if cfg.get("objective") is not None:  # its metric is checked by dpexp.apps.tune_objective
+        parts["objective"] = _text(cfg["objective"], "objective")
     typed = Config(**parts)
     check_values(typed)
     return typed
@@ -217,7 +219,7 @@ def allowed_keys(path: str, controller: str = "proposed") -> list[str]:
     law's)."""
     parts = path.split(".")[:-1]
     if not parts:
-        return [*GROUPS, "controller", *OPTIONAL_GROUPS, "loads", "actuators", "observer"]
+        return [*GROUPS, "controller", *OPTIONAL_GROUPS, "loads", "actuators", "observer", "objective"]
     spec = CONTROLLERS.get(controller, CONTROLLERS["proposed"]) if isinstance(controller, str) \
         else CONTROLLERS["proposed"]
     law = load_component(spec).schema
