@@ -174,11 +174,23 @@ def _sweep_progress(sweep_dir: Path) -> str:
     return f"dpexp sweep: {done}/{total} runs done"
 
 
+def job_value(cfg: DictConfig, status: str, metrics: dict) -> dict | float:
+    """What a run's job returns to Hydra: with ``objective`` set, that metric (or sum, ``a+b``) as one
+    float for a sweeper plugin to optimise (NaN for a run that failed, diverged or never settled); else
+    the metrics."""
+    if cfg.get("objective") is None:
+        return metrics
+    from dpexp.apps.tune_objective import metric_value, terms_of
+
+    return metric_value(metrics, terms_of(cfg.objective, "objective")) if status == "ok" else math.nan
+
+
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")  # dpexp/conf
-def hydra_main(cfg: DictConfig) -> dict | None:
+def hydra_main(cfg: DictConfig) -> dict | float | None:
     """Run one job; a diverged run is a result, a failed run is reported and never stops a sweep.
     Exit codes (single run): 2 bad input or a directory holding another experiment's run, 1 a failed
-    run (or a grid with a failed point), 0 otherwise; nothing escapes as a traceback."""
+    run (or a grid with a failed point), 0 otherwise; nothing escapes as a traceback. Returns the
+    run's metrics, or with ``objective=METRIC`` one float (:func:`job_value`)."""
     from dpexp.io.faults import fault_line
 
     hc = HydraConfig.get()
@@ -197,8 +209,9 @@ def hydra_main(cfg: DictConfig) -> dict | None:
     return metrics
 
 
-def _job(cfg: DictConfig, hc, run_dir: Path, multirun: bool) -> tuple[dict | None, bool]:
-    """One job (a run or a grid) and its sweep-table rows; returns (metrics, whether anything failed)."""
+def _job(cfg: DictConfig, hc, run_dir: Path, multirun: bool) -> tuple[dict | float | None, bool]:
+    """One job (a run or a grid) and its sweep-table rows; returns (what the job returns to Hydra:
+    :func:`job_value`, None for a grid; whether anything failed)."""
     overrides = list(hc.overrides.task)
     if cfg.get("grid") is not None:
         rows = _grid(cfg, run_dir, overrides)
@@ -219,7 +232,7 @@ def _job(cfg: DictConfig, hc, run_dir: Path, multirun: bool) -> tuple[dict | Non
         if _table(sweep_dir, make_row(hc.job.num, str(run_dir.relative_to(sweep_dir)), status, overrides,
                                       metrics)):
             print(_sweep_progress(sweep_dir), file=sys.stderr)
-    return metrics, status == "failed"
+    return job_value(cfg, status, metrics), status == "failed"
 
 
 def _table(sweep_dir: Path, *rows: dict) -> bool:

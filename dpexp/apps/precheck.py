@@ -146,6 +146,17 @@ def _check_hydro(cfg) -> None:
         raise PrecheckError(f"ship.fluid_memory: no *ABC.mat fit beside {ship.hydro_file}; allowed: false")
 
 
+def _check_objective(cfg) -> None:
+    """``objective`` (the float a job returns to a Hydra sweeper) names metrics, and not with a grid."""
+    if cfg.objective is None:
+        return
+    from dpexp.apps.tune_objective import terms_of
+
+    terms_of(cfg.objective, "objective")  # TuneInputError, a ValueError: one line
+    if cfg.grid is not None:
+        raise PrecheckError("objective: not with a grid (a job of many runs); allowed: null with grid=...")
+
+
 def _grid_size(cfg: dict) -> int:
     """Validate every point of the job's grid; the number of points (1 without a grid)."""
     from omegaconf import OmegaConf
@@ -213,6 +224,7 @@ def check_overrides(overrides: list[str], multirun: bool) -> int:
                                     "(dpexp run -m ...); allowed without -m: no sweep file")
             _check_output_dir(full, multirun)
             typed = validate(cfg)
+            _check_objective(typed)
             _check_hydro(typed)
             typed_jobs.append((typed, _grid_size(cfg)))
         _check_budget(typed_jobs)

@@ -98,16 +98,18 @@ def optimise(study, setup: Setup, tune, write, workers: int | None = None) -> in
     batch's unfinished trials are released (failed as interrupted, asked again by the next run)."""
     from dpexp.apps import tune_study as ts
     from dpexp.apps.tune_eval import run_batch
+    from dpexp.io.atomic import locked
 
     ran = 0
     while True:
-        ts.recover(study, tune.stale_after)
-        trials = study.get_trials(deepcopy=False)
-        todo = min(tune.batch, tune.n_trials - ts.counted(trials) - ts.running(trials))
-        if todo <= 0:
-            return ran
-        study.sampler = ts.sampler(tune.sampler, len(setup.objectives), tune.seed, len(trials))
-        batch = [ts.ask(study, setup.space) for _ in range(todo)]
+        with locked(setup.out / ".tune.lock"):  # the workers of this out ask and claim one at a time
+            ts.recover(study, tune.stale_after, tune.storage is None)
+            trials = study.get_trials(deepcopy=False)
+            todo = min(tune.batch, tune.n_trials - ts.counted(trials) - ts.running(trials))
+            if todo <= 0:
+                return ran
+            study.sampler = ts.sampler(tune.sampler, len(setup.objectives), tune.seed, len(trials))
+            batch = [ts.ask(study, setup.space) for _ in range(todo)]
         told: set[int] = set()
         try:
             for trial, _ in run_batch(study, setup, batch, workers):

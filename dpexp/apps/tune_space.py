@@ -1,5 +1,6 @@
-"""The search space of a study (``tune.params``): config keys with a range or a list of choices, checked
-against the composed config before anything runs, and applied to a plain config per trial.
+"""The search space of a study (``tune.params``): config keys (nested as in the config, or dotted) with a
+range or a list of choices, checked against the composed config before anything runs, and applied to a
+plain config per trial.
 
 A range is ``{low, high}`` with optional ``log: true``, ``step`` and ``type: float | int`` (the key's own
 type when not given); ``{choices: [...]}`` (or ``type: categorical``) is a categorical parameter. A bad
@@ -144,16 +145,31 @@ def _categorical(key: str, spec: dict, field: str) -> Param:
     return Param(key, "categorical", choices=tuple(choices))
 
 
+def flatten(raw: Any, prefix: str = "") -> dict[str, Any]:
+    """``tune.params`` as dotted key -> spec: nested mappings (``controller: {K1_scale: {...}}``, which
+    Hydra overrides reach as ``tune.params.controller.K1_scale.low=1``) and dotted keys alike; a mapping
+    with any of low, high, choices or type is a spec."""
+    if not isinstance(raw, dict) or not raw:
+        where = f"tune.params.{prefix}" if prefix else "tune.params"
+        raise TuneInputError(f"{where}: {raw!r} is not allowed; allowed: a mapping of config keys to ranges, "
+                             "e.g. controller: {K1_scale: {low: 0.5, high: 4}}")
+    out: dict[str, Any] = {}
+    for key, node in raw.items():
+        name = f"{prefix}{key}"
+        if isinstance(node, dict) and not any(k in node for k in ("low", "high", "choices", "type")):
+            out.update(flatten(node, f"{name}."))
+        else:
+            out[name] = node
+    return out
+
+
 def space_of(raw: dict[str, Any], plain: dict) -> list[Param]:
     """The search space of ``tune.params`` over the plain job config ``plain`` (without its tune node),
     each corner validated (dpexp.config.validation.validate): a value the config refuses is refused here,
     not in a trial."""
     from dpexp.config.validation import ConfigError, validate
 
-    if not raw:
-        raise TuneInputError("tune.params: empty; allowed: a mapping of config keys to ranges, e.g. "
-                             "controller.K1_scale: {low: 0.5, high: 4}")
-    space = [_param(str(key), spec, plain) for key, spec in raw.items()]
+    space = [_param(key, spec, plain) for key, spec in flatten(raw).items()]
     for p in space:
         for value in p.corners():
             v = int(value) if p.kind == "int" else value

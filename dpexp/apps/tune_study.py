@@ -3,10 +3,12 @@ and ask trials again that a killed worker left running.
 
 The study lives in an Optuna RDB storage: ``sqlite:///<tune.out>/study.db`` by default, or any RDB URL
 (``tune.storage``; PostgreSQL or MySQL for workers on several machines). Every asked trial records its
-worker (machine token and pid, dpexp.io.atomic.machine_token). A RUNNING trial is lost when its worker
-ran on this machine and is gone, when it has no worker and is older than :data:`UNCLAIMED`, or when it
-ran elsewhere and is older than ``tune.stale_after``; a lost trial is marked FAIL with the user attribute
-``interrupted`` and its parameters are enqueued once more (``retry_of``: the lost trial's number).
+worker (machine token and pid, dpexp.io.atomic.machine_token); the workers of one ``tune.out`` ask and
+claim under its lock file (``.tune.lock``). A RUNNING trial is lost when its worker ran on this machine
+and is gone; when it has no worker (killed between ask and claim) and the storage is the default SQLite
+file (whose workers share the lock) or it is older than :data:`UNCLAIMED`; or when it ran elsewhere and is
+older than ``tune.stale_after``. A lost trial is marked FAIL with the user attribute ``interrupted`` and
+its parameters are enqueued once more (``retry_of``: the lost trial's number).
 Trials counted toward ``n_trials``: COMPLETE, PRUNED and FAIL, less the interrupted ones.
 """
 
@@ -86,11 +88,11 @@ def counted(trials: list) -> int:
     return sum(t.state in FINISHED and not t.user_attrs.get("interrupted") for t in trials)
 
 
-def _lost(t, now: datetime, stale_after: float) -> bool:
+def _lost(t, now: datetime, stale_after: float, local: bool) -> bool:
     owner = t.user_attrs.get("worker")
     age = (now - t.datetime_start).total_seconds() if t.datetime_start else 0.0
     if owner is None:
-        return age > UNCLAIMED
+        return local or age > UNCLAIMED
     token, _, pid = owner.rpartition("-")
     if token != machine_token():
         return age > stale_after
@@ -115,13 +117,14 @@ def release(study: optuna.Study, trial_ids: list[int]) -> None:
             continue
 
 
-def recover(study: optuna.Study, stale_after: float) -> int:
+def recover(study: optuna.Study, stale_after: float, local: bool) -> int:
     """Release every lost running trial, then enqueue once the parameters of each interrupted trial that
-    has no retry yet; returns how many were enqueued."""
+    has no retry yet; returns how many were enqueued. ``local``: the storage is the default SQLite file
+    and the caller holds the lock of its ``tune.out`` (module docstring)."""
     now = datetime.now()
     trials = study.get_trials(deepcopy=False)
     release(study, [t._trial_id for t in trials if t.state == TrialState.RUNNING and
-                    _lost(t, now, stale_after)])
+                    _lost(t, now, stale_after, local)])
     trials = study.get_trials(deepcopy=False)
     retried = {t.user_attrs.get("retry_of") for t in trials}
     orphans = [t for t in trials if t.state == TrialState.FAIL and t.user_attrs.get("interrupted")

@@ -2,9 +2,10 @@
 # config's defaults), for the paper's settling time of about 90 s (Hu et al. 2019, Table 1: 90 s). The
 # printed gains (both scales 1) settle in 166 s in dpexp (README, known facts).
 study: example1_settling
-params:                       # config key -> a range {low, high, log, step, type: float | int} or {choices}
-  controller.K1_scale: {low: 0.5, high: 4.0, log: true}
-  controller.K2_scale: {low: 0.25, high: 4.0, log: true}
+params:                       # config keys (nested) -> a range {low, high, log, step, type: float | int}
+  controller:                 # or {choices: [...]}; on the command line tune.params.controller.K1_scale.low=1
+    K1_scale: {low: 0.5, high: 4.0, log: true}
+    K2_scale: {low: 0.25, high: 4.0, log: true}
 objectives:                   # one: a single-objective study; several: a Pareto front (NSGA-II)
   - {metric: settling_time, direction: minimize, target: 90.0}   # target: minimise |settling_time - 90 s|
 constraints: []               # e.g. [{metric: settling_time, max: 300}]: never settling is infeasible

@@ -4,9 +4,10 @@
 # pareto.csv and pareto/trial_<n>.yaml.
 study: deviation_energy
 params:
-  controller.K1_scale: {low: 0.5, high: 4.0, log: true}
-  controller.K2_scale: {low: 0.25, high: 4.0, log: true}
-  controller.dead_zone_scale: {low: 0.0, high: 4.0}
+  controller:
+    K1_scale: {low: 0.5, high: 4.0, log: true}
+    K2_scale: {low: 0.25, high: 4.0, log: true}
+    dead_zone_scale: {low: 0.0, high: 4.0}
 objectives:
   - {metric: mean_abs_north+mean_abs_east, direction: minimize}        # m
   - {metric: control_energy_surge+control_energy_sway, direction: minimize}   # N^2 s
