@@ -76,6 +76,16 @@ def test_an_unknown_objective_metric_in_dpexp_run_is_refused(tmp_path, capsys):
     assert not any(tmp_path.iterdir())
 
 
+@pytest.mark.parametrize("name", [p.stem for p in sorted((ROOT / "dpexp" / "conf" / "tune").glob("*.yaml"))])
+def test_every_tune_option_composes_and_its_space_checks(name):
+    from dpexp.apps.tune_main import setup_of
+
+    setup, tune, choices = setup_of([f"tune={name}"])
+    assert setup.space and setup.objectives and tune.study and choices["controller"] == "proposed"
+    assert all(p.key.startswith("controller.") and p.low < p.high for p in setup.space)
+
+
+@pytest.mark.slow
 def test_a_rerun_with_more_trials_extends_the_study_and_best_yaml_runs(tmp_path, capsys):
     out = tmp_path / "study"
     args = ["tune", f"tune.out={out}", "tune.batch=4", *FAST]
