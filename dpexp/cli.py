@@ -59,16 +59,17 @@ def _sweep_dir(overrides: list[str]) -> list[str]:
 def _run(args: list[str]) -> int:
     multirun = "-m" in args or "--multirun" in args
     if not any(a.split("=")[0] in _NO_CHECK for a in args):
-        from dpexp.apps.precheck import PrecheckError, check_overrides
+        from dpexp.apps.precheck import PrecheckError, check_overrides, plugin_sweeper
 
         overrides = [a for a in args if not a.startswith("-")]
+        plugin = multirun and plugin_sweeper(overrides)  # a plugin's jobs are not known beforehand
         try:
             total = check_overrides(overrides, multirun)
-            if multirun:
+            if multirun and not plugin:
                 args = [*(a for a in args if a.startswith("-")), *_sweep_dir(overrides)]
         except (PrecheckError, ValueError) as err:
             raise BadInputError(str(err)) from None
-        os.environ["DPEXP_SWEEP_TOTAL"] = str(total)
+        os.environ["DPEXP_SWEEP_TOTAL"] = "?" if plugin else str(total)
     if multirun:  # one BLAS/OpenMP thread per worker process
         for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
             os.environ.setdefault(var, "1")

@@ -169,18 +169,25 @@ def test_an_infeasible_or_unsettled_trial_is_not_the_best():
                     [("ok", {"settling_time": 85.0})]).values == [5.0]
 
 
-def test_dpexp_run_objective_returns_one_float_to_hydra(tmp_path):
-    probe = tmp_path / "probe.json"
-    cmd = [sys.executable, "-m", "dpexp.cli", "run", "objective=mean_abs_north+mean_abs_east",
-           "sim.duration=20", f"hydra.run.dir={tmp_path / 'r'}",
-           "+hydra.callbacks.probe._target_=tests.tune_helpers.ReturnProbe",
-           f"+hydra.callbacks.probe.path={probe}"]
-    out = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=ROOT)
+def test_a_hydra_sweeper_plugin_optimises_the_float_dpexp_run_objective_returns(tmp_path):
+    """A sweeper plugin (tests/plugins: one job per value, the smallest return value kept) sees one float
+    per job; dpexp validates the fixed overrides and leaves the jobs to the plugin."""
+    found = tmp_path / "best_of.json"
+    cmd = [sys.executable, "-m", "dpexp.cli", "run", "-m", "objective=mean_abs_north+mean_abs_east",
+           "sim.duration=60", "hydra/sweeper=best_of", "hydra.sweeper.values=[0.5,3.0]",
+           f"hydra.sweeper.out={found}", f"hydra.sweep.dir={tmp_path / 'sweep'}"]
+    env = {**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{ROOT / 'tests' / 'plugins'}"}
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
     assert out.returncode == 0, out.stderr
-    got = json.loads(probe.read_text())
-    metrics = json.loads((tmp_path / "r" / "metrics.json").read_text())["metrics"]
-    assert got["type"] == "float"
-    assert got["value"] == metrics["mean_abs_north"] + metrics["mean_abs_east"]
+    got = json.loads(found.read_text())
+    metrics = [json.loads((tmp_path / "sweep" / str(j) / "metrics.json").read_text())["metrics"]
+               for j in (0, 1)]
+    assert got["types"] == ["float", "float"]
+    assert [float(r) for r in got["returns"]] == [m["mean_abs_north"] + m["mean_abs_east"] for m in metrics]
+    assert got["best"] == 3.0  # the stiffer K1 brings the ship in sooner: a smaller mean deviation
+    bad = subprocess.run([*cmd[:5], "objective=speed", *cmd[6:]], capture_output=True, text=True, timeout=300,
+                         env=env)
+    assert bad.returncode == 2 and "objective: 'speed' is not a metric" in bad.stderr
 
 
 def _counts(db: Path) -> tuple[int, int]:

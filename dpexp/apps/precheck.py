@@ -197,8 +197,17 @@ def _check_budget(typed_jobs: list) -> None:
     check_resources(typed_jobs)  # resource budget: (typed Config, grid points) per job
 
 
+def plugin_sweeper(overrides: list[str]) -> bool:
+    """Whether a sweeper other than Hydra's basic one is chosen (``hydra/sweeper=NAME``): such a plugin
+    (an optimiser) decides its jobs as it runs, so they cannot be listed beforehand."""
+    return any(o.split("=", 1)[0].lstrip("+") == "hydra/sweeper" and o.split("=", 1)[1:] != ["basic"]
+               for o in overrides)
+
+
 def check_overrides(overrides: list[str], multirun: bool) -> int:
     """Validate every job (and every grid point) the overrides describe; returns the number of jobs.
+    With a sweeper plugin (:func:`plugin_sweeper`) only the job of the fixed overrides is validated (the
+    plugin's own sweep syntax and ``hydra.sweeper.*`` are its to check), and 1 is returned.
 
     Raises PrecheckError (one line) on the first bad one, before anything is written.
     """
@@ -212,14 +221,17 @@ def check_overrides(overrides: list[str], multirun: bool) -> int:
     typed_jobs = []
     try:
         parser = _parser()
-        if multirun:
+        plugin = multirun and plugin_sweeper(overrides)
+        if plugin:
+            jobs = [[o.input_line for o in parser.parse_overrides(overrides) if not o.is_sweep_override()]]
+        elif multirun:
             jobs = _expand(overrides, parser)
         else:
             _no_sweeps(parser.parse_overrides(overrides))
             jobs = [overrides]
         for job in jobs:
             cfg, full = job_config(job, cache, parser)
-            if not multirun and full.hydra.sweeper.get("params"):
+            if not multirun and not plugin and full.hydra.sweeper.get("params"):
                 raise PrecheckError("hydra.sweeper.params: a sweep file (+sweep=NAME) needs -m "
                                     "(dpexp run -m ...); allowed without -m: no sweep file")
             _check_output_dir(full, multirun)
