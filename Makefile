@@ -10,7 +10,7 @@ MSS_COMMIT ?= 736a3d1
 VESSELS    := dpexp/data/vessels
 
 .DEFAULT_GOAL := help
-.PHONY: help install run test test-fast lint bench report capability vessels clean
+.PHONY: help install run test test-fast lint bench report capability tune vessels clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -37,6 +37,9 @@ report: $(STAMP)  ## the paper's Table 1 and Figs. 1-2 into runs/report (runs wh
 
 capability: $(STAMP)  ## DP capability (static, dynamic) of the supply ship, PID and proposed law, into runs/capability
 	$(BIN)/dpexp capability -m controller=pid,proposed ship=supply observer=passive actuators=thrusters
+
+tune: $(STAMP)  ## the README's worked Optuna study (K1, K2 scales for the paper's 90 s) into runs/tune
+	$(BIN)/dpexp tune
 
 bench: $(STAMP)  ## the performance benchmark (writes runs/bench/bench.json)
 	$(BIN)/python -m dpexp.apps.bench

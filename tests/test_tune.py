@@ -144,10 +144,18 @@ def test_failed_and_diverged_runs_are_failed_and_pruned_trials(tmp_path, monkeyp
 def test_a_multi_objective_study_writes_its_pareto_set(tmp_path):
     out = tmp_path / "study"
     assert main(["tune", "tune=deviation_energy", f"tune.out={out}", "tune.n_trials=8", "tune.batch=8",
-                 "sim.duration=30", "tune.constraints=[]"]) == 0
+                 "sim.duration=30", "tune.constraints=[]", "tune.seeds=2", "sim.seed=5"]) == 0
     study = _study(out, "deviation_energy")
     front = study.best_trials
     assert front and _states(study) == {"COMPLETE": 8}
+    for t in study.trials:  # two seeds per trial, their mean metrics
+        assert t.user_attrs["run_dirs"] == [f"trials/{t.number}/seed_5", f"trials/{t.number}/seed_6"]
+        runs = [json.loads((out / d / "metrics.json").read_text()) for d in t.user_attrs["run_dirs"]]
+        assert [[o for o in r["overrides"] if o.startswith("sim.seed=")] for r in runs] == [["sim.seed=5"],
+                                                                                         ["sim.seed=6"]]
+        runs = [r["metrics"] for r in runs]
+        mean = sum(r["mean_abs_north"] + r["mean_abs_east"] for r in runs) / 2
+        assert math.isclose(t.values[0], mean, rel_tol=1e-12)
     pareto = (out / "pareto.csv").read_text().splitlines()
     assert len(pareto) == len(front) + 1
     names = sorted(f"trial_{t.number}.yaml" for t in front)

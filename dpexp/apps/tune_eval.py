@@ -40,16 +40,18 @@ def _text(value) -> str:
 
 
 def trial_points(setup: Setup, trial) -> list[tuple[dict, Path, list[str], str | None]]:
-    """The (config, run_dir, overrides, None) of each seed of ``trial``."""
+    """The (config, run_dir, overrides, None) of each seed of ``trial``: its overrides are the command
+    line's with the trial's values and seed in place of any the command line gave for those keys."""
     values = {p.key: trial.params[p.key] for p in setup.space}
     first = setup.base["sim"]["seed"]
+    kept = [o for o in setup.overrides if o.split("=", 1)[0].lstrip("+~") not in {*values, "sim.seed"}]
     points = []
     for k in range(setup.seeds):
         seed = first + k
         cfg = apply(setup.base, {**values, "sim.seed": seed})
         extra = [f"{key}={_text(v)}" for key, v in values.items()] + [f"sim.seed={seed}"]
         points.append((cfg, setup.out / "trials" / str(trial.number) / f"seed_{seed}",
-                       [*setup.overrides, *extra], None))
+                       [*kept, *extra], None))
     return points
 
 

@@ -186,7 +186,7 @@ class TuneConfig:
     sampler: str = "auto"  # auto (tpe, nsga2 for several objectives) | tpe | nsga2 | random
     seed: int = 0  # the sampler's seed (with the number of trials so far: reproducible after a resume)
     seeds: int = 1  # runs per trial, sim.seed + 0, 1, ...; their metrics averaged
-    out: str = "runs/tune/${tune.study}"  # trials/, trials.csv, best.yaml, the figures, study.db
+    out: str = "${paths.runs}/tune/${tune.study}"  # trials/, trials.csv, best.yaml, the figures, study.db
     storage: Optional[str] = None  # noqa: UP045 - an Optuna RDB URL; null: sqlite:///<out>/study.db
     stale_after: float = 3600.0  # s: a trial of another machine still running this long is taken as lost
 

@@ -14,6 +14,6 @@ batch: 8                      # trials asked at once, their runs side by side on
 sampler: auto                 # auto: tpe for one objective, nsga2 for several | tpe | nsga2 | random
 seed: 0                       # the sampler's seed
 seeds: 1                      # runs per trial (sim.seed, sim.seed + 1, ...), metrics averaged
-out: runs/tune/${tune.study}  # study.db, trials/, trials.csv, best.yaml, the figures
+out: ${paths.runs}/tune/${tune.study}  # study.db, trials/, trials.csv, best.yaml, the figures
 storage: null                 # null: sqlite:///<out>/study.db | any Optuna RDB URL (postgresql://...)
 stale_after: 3600.0           # s: a trial another machine left running this long is failed and asked again

@@ -18,6 +18,6 @@ batch: 16
 sampler: auto
 seed: 0
 seeds: 1
-out: runs/tune/${tune.study}
+out: ${paths.runs}/tune/${tune.study}
 storage: null
 stale_after: 3600.0
