@@ -132,8 +132,10 @@ def test_failed_and_diverged_runs_are_failed_and_pruned_trials(tmp_path, monkeyp
         raise RuntimeError("disk on fire")
 
     monkeypatch.setattr(batch, "finish", broken)
-    assert main([*args, "tune.n_trials=6"]) == 2
-    assert "another search space" in capsys.readouterr().err  # a stored study keeps its definition
+    assert main([*args, "tune.n_trials=6"]) == 2  # a stored study keeps its definition
+    assert "was made with another tune.params" in capsys.readouterr().err
+    assert main([*args, "tune.n_trials=6", *space, "sim.duration=60"]) == 2
+    assert "was made with another config for its runs" in capsys.readouterr().err
     assert main([*args, "tune.study=broken"]) == 0
     study = _study(out, "broken")
     assert _states(study) == {"FAIL": 4}

@@ -135,7 +135,7 @@ def study(overrides: list[str], workers: int | None = None) -> tuple[object, Set
     reference = _reference(choices)
     mark_started()
     setup.out.mkdir(parents=True, exist_ok=True)
-    opt = ts.open_study(tune.study, url, setup.space, setup.objectives, setup.constraints)
+    opt = ts.open_study(tune.study, url, setup)
     ran = optimise(opt, setup, tune, lambda: write_tables(opt, setup, choices, reference), workers)
     files = write_tables(opt, setup, choices, reference) + write_figures(opt, setup)
     return opt, setup, files, ran

@@ -179,7 +179,3 @@ def space_of(raw: dict[str, Any], plain: dict) -> list[Param]:
                 raise TuneInputError(f"tune.params.{p.key}: {v!r} is refused by the config ({err})") from None
     return space
 
-
-def suggest(trial, space: list[Param]) -> dict[str, Any]:
-    """The trial's values of every parameter (``trial.params``, as the sampler gave them)."""
-    return {p.key: trial.params[p.key] for p in space}

@@ -14,6 +14,7 @@ Trials counted toward ``n_trials``: COMPLETE, PRUNED and FAIL, less the interrup
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from datetime import datetime
@@ -23,8 +24,8 @@ import numpy as np
 import optuna
 from optuna.trial import TrialState
 
-from dpexp.apps.tune_objective import Objective
-from dpexp.apps.tune_space import Param, TuneInputError
+from dpexp.apps.tune_eval import Setup
+from dpexp.apps.tune_space import Param, TuneInputError, apply
 from dpexp.io.atomic import machine_token
 
 UNCLAIMED = 60.0  # s: a running trial without a worker (killed between ask and claim) is lost after this
@@ -46,27 +47,38 @@ def _storage(url: str) -> optuna.storages.RDBStorage:
     return optuna.storages.RDBStorage(url, engine_kwargs=kwargs)
 
 
-def definition(space: list[Param], objectives: list[Objective], constraints: list) -> str:
-    """The study's definition as stored with it: a rerun must give the same one."""
-    return json.dumps({"params": [[p.key, p.kind, p.low, p.high, p.log, p.step, list(p.choices)]
-                                  for p in space],
-                       "objectives": [o.label for o in objectives],
-                       "constraints": [c.label for c in constraints]}, sort_keys=True)
+IGNORED = ("paths", "store")  # config parts that do not change what a trial computes
 
 
-def open_study(name: str, url: str, space: list[Param], objectives: list[Objective],
-               constraints: list) -> optuna.Study:
-    """Create the study or load it to resume; TuneInputError if the stored one was defined otherwise."""
+def definition(setup: Setup) -> dict[str, str]:
+    """The study's definition as stored with it (a rerun must give the same): the runs' config (its
+    sha256, without IGNORED and the tuned keys' values), the seeds, the space, objectives, constraints."""
+    kept = {k: v for k, v in setup.base.items() if k not in IGNORED}
+    base = apply(kept, {p.key: None for p in setup.space if p.key.split(".")[0] not in IGNORED})
+    config = json.dumps(base, sort_keys=True, default=str).encode()
+    return {"params": json.dumps([[p.key, p.kind, p.low, p.high, p.log, p.step, list(p.choices)]
+                                  for p in setup.space]),
+            "objectives": json.dumps([o.label for o in setup.objectives]),
+            "constraints": json.dumps([c.label for c in setup.constraints]), "seeds": str(setup.seeds),
+            "config": hashlib.sha256(config).hexdigest()[:16]}
+
+
+def open_study(name: str, url: str, setup: Setup) -> optuna.Study:
+    """Create the study or load it to resume; TuneInputError naming what differs if the stored one was
+    defined otherwise (:func:`definition`)."""
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(study_name=name, storage=_storage(url), load_if_exists=True,
-                                directions=[o.direction for o in objectives])
-    text = definition(space, objectives, constraints)
-    stored = study.user_attrs.get("dpexp_definition")
+                                directions=[o.direction for o in setup.objectives])
+    mine, stored = definition(setup), study.user_attrs.get("dpexp_definition")
     if stored is None:
-        study.set_user_attr("dpexp_definition", text)
-    elif stored != text:
-        raise TuneInputError(f"tune.study: '{name}' in {url} has another search space, objectives or "
-                             f"constraints ({stored}); allowed: the same definition, or another tune.study")
+        study.set_user_attr("dpexp_definition", mine)
+        return study
+    differs = [k for k in mine if stored.get(k) != mine[k]]
+    if differs:
+        what = "config for its runs (groups and keys other than tune.*)" if differs[0] == "config" else \
+            f"tune.{differs[0]} ({stored.get(differs[0])})"
+        raise TuneInputError(f"tune.study: '{name}' in {url} was made with another {what}; allowed: the "
+                             "same, or another tune.study (or tune.out)")
     return study
 
 
