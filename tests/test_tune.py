@@ -58,6 +58,7 @@ K1 = "tune.params.controller.K1_scale"
     (["tune.sampler=cmaes"], "tune.sampler"),
     (["tune.seeds=0"], "tune.seeds"),
     (["tune=nope"], "tune"),
+    (["tune.storage=foo://x"], "tune.storage"),
     (["grid=k2_scale"], "grid"),
     (["-m"], "-m"),
 ])

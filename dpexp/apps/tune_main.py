@@ -133,6 +133,8 @@ def study(overrides: list[str], workers: int | None = None) -> tuple[object, Set
     _out_dir(setup.out)
     url = ts.storage_url(tune.storage, setup.out)
     reference = _reference(choices)
+    if tune.storage is not None:
+        ts.storage(url)  # a URL that cannot be used is bad input: refused before any file is written
     mark_started()
     setup.out.mkdir(parents=True, exist_ok=True)
     opt = ts.open_study(tune.study, url, setup)

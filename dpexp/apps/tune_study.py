@@ -42,9 +42,18 @@ def storage_url(storage: str | None, out: Path) -> str:
     return storage or f"sqlite:///{(out / 'study.db').resolve()}"
 
 
-def _storage(url: str) -> optuna.storages.RDBStorage:
+def storage(url: str) -> optuna.storages.RDBStorage:
+    """The RDB storage; TuneInputError for a URL SQLAlchemy cannot use (a malformed URL, an unknown
+    dialect, a driver not installed). A server that does not answer is a fault (exit code 1)."""
+    from sqlalchemy.exc import ArgumentError
+
     kwargs = {"connect_args": {"timeout": 60}} if url.startswith("sqlite") else {"pool_pre_ping": True}
-    return optuna.storages.RDBStorage(url, engine_kwargs=kwargs)
+    try:
+        return optuna.storages.RDBStorage(url, engine_kwargs=kwargs)
+    except (ArgumentError, ImportError) as err:
+        raise TuneInputError(f"tune.storage: {url!r} cannot be used ({type(err).__name__}: "
+                             f"{str(err).splitlines()[0]}); allowed: null (SQLite under tune.out) or an RDB "
+                             "URL such as postgresql://user:pw@host/db with its driver installed") from None
 
 
 IGNORED = ("paths", "store")  # config parts that do not change what a trial computes
@@ -64,10 +73,10 @@ def definition(setup: Setup) -> dict[str, str]:
 
 
 def open_study(name: str, url: str, setup: Setup) -> optuna.Study:
-    """Create the study or load it to resume; TuneInputError naming what differs if the stored one was
-    defined otherwise (:func:`definition`)."""
+    """Create the study in the storage at ``url`` or load it to resume; TuneInputError naming what
+    differs if the stored one was defined otherwise (:func:`definition`)."""
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study = optuna.create_study(study_name=name, storage=_storage(url), load_if_exists=True,
+    study = optuna.create_study(study_name=name, storage=storage(url), load_if_exists=True,
                                 directions=[o.direction for o in setup.objectives])
     mine, stored = definition(setup), study.user_attrs.get("dpexp_definition")
     if stored is None:
