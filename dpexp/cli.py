@@ -1,5 +1,5 @@
 """The ``dpexp`` command line: ``run`` (a Hydra app), ``ship import-mss``, ``ship convert``,
-``sweep collect``, ``report``, ``capability``, ``version``.
+``sweep collect``, ``report``, ``capability``, ``tune``, ``version``.
 
 Bad input is caught before Hydra creates anything: the overrides are composed and validated here first,
 so an error is one line on stderr, exit code 2, and no run directory content.
@@ -31,6 +31,9 @@ commands:
   capability [-m] [overrides]
                              static and dynamic DP capability per direction -> capability.csv/.png/.md
                              (-m controller=pid,proposed: several laws on one plot)
+  tune [tune=NAME] [tune.n_trials=N] [tune.storage=URL] [overrides]
+                             an Optuna study (SQLite under tune.out, or any RDB URL)
+                             -> trials.csv, best.yaml (or the Pareto set), figures
   version                    print the version
 """
 _NO_CHECK = {"--cfg", "-c", "--help", "-h", "--hydra-help", "--info", "-i", "--shell-completion", "-sc",
@@ -56,16 +59,17 @@ def _sweep_dir(overrides: list[str]) -> list[str]:
 def _run(args: list[str]) -> int:
     multirun = "-m" in args or "--multirun" in args
     if not any(a.split("=")[0] in _NO_CHECK for a in args):
-        from dpexp.apps.precheck import PrecheckError, check_overrides
+        from dpexp.apps.precheck import PrecheckError, check_overrides, plugin_sweeper
 
         overrides = [a for a in args if not a.startswith("-")]
+        plugin = multirun and plugin_sweeper(overrides)  # a plugin's jobs are not known beforehand
         try:
             total = check_overrides(overrides, multirun)
-            if multirun:
+            if multirun and not plugin:
                 args = [*(a for a in args if a.startswith("-")), *_sweep_dir(overrides)]
         except (PrecheckError, ValueError) as err:
             raise BadInputError(str(err)) from None
-        os.environ["DPEXP_SWEEP_TOTAL"] = str(total)
+        os.environ["DPEXP_SWEEP_TOTAL"] = "?" if plugin else str(total)
     if multirun:  # one BLAS/OpenMP thread per worker process
         for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
             os.environ.setdefault(var, "1")
@@ -203,6 +207,16 @@ def _capability(args: list[str]) -> int:
         raise BadInputError(str(err)) from None
 
 
+def _tune(args: list[str]) -> int:
+    from dpexp.apps.tune_main import main as tune_main
+    from dpexp.apps.tune_space import TuneInputError
+
+    try:
+        return tune_main(args)
+    except TuneInputError as err:
+        raise BadInputError(str(err)) from None
+
+
 _INTERRUPTED: list[bool] = []  # set by the SIGINT handler, even where Python swallows the interrupt
 
 
@@ -268,7 +282,8 @@ def main(argv: list[str] | None = None) -> int:
         from dpexp.apps.completion import complete
 
         return complete(rest)
-    commands = {"run": _run, "ship": _ship, "sweep": _sweep, "report": _report, "capability": _capability}
+    commands = {"run": _run, "ship": _ship, "sweep": _sweep, "report": _report, "capability": _capability,
+                "tune": _tune}
     handlers = None
     saved = os.environ.get("HYDRA_FULL_ERROR")
     debug = saved == "1"

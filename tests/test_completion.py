@@ -47,7 +47,7 @@ def test_zsh_install_loads_bash_emulation_first_and_bad_requests_are_one_line(tm
 
 
 @pytest.mark.parametrize(("line", "expected"), [
-    ("dpexp ", ["run", "ship", "sweep", "report", "capability", "version"]),
+    ("dpexp ", ["run", "ship", "sweep", "report", "capability", "tune", "version"]),
     ("dpexp s", ["ship", "sweep"]),
     ("dpexp ship ", ["import-mss", "convert"]),
     ("dpexp sweep c", ["collect"]),

@@ -3,9 +3,9 @@
 ``eval "$(dpexp -sc install=bash)"`` (or ``install=zsh``) installs Hydra's bash completion function for
 ``dpexp``. On TAB the shell calls ``dpexp -sc query=bash`` with the line typed so far in ``COMP_LINE``
 (Hydra's ``BashCompletion.query``). A dpexp line has a command word that a plain Hydra app has not:
-the command itself is completed here; the words after ``run``, ``capability`` or ``report`` are handed to
-Hydra's completer as if they followed the program name, so ``dpexp run sh<TAB>`` offers ``ship=`` and
-``dpexp run ship=<TAB>`` the ship options (dpexp's configs, ./conf and $DPEXP_CONF_PATH included).
+the command itself is completed here; the words after ``run``, ``capability``, ``report`` or ``tune``
+are handed to Hydra's completer as if they followed the program name, so ``dpexp run sh<TAB>`` offers
+``ship=`` and ``dpexp run ship=<TAB>`` the ship options (dpexp's configs, ./conf, $DPEXP_CONF_PATH).
 zsh uses the same function through ``bashcompinit`` (Hydra's ``ZshCompletion`` delegates to bash).
 """
 
@@ -14,8 +14,8 @@ from __future__ import annotations
 import os
 import sys
 
-COMMANDS = ("run", "ship", "sweep", "report", "capability", "version")
-HYDRA_COMMANDS = ("run", "capability", "report")  # their words are config overrides
+COMMANDS = ("run", "ship", "sweep", "report", "capability", "tune", "version")
+HYDRA_COMMANDS = ("run", "capability", "report", "tune")  # their words are config overrides
 SUBCOMMANDS = {"ship": ("import-mss", "convert"), "sweep": ("collect",)}
 SHELLS = ("bash", "zsh")
 

@@ -155,6 +155,17 @@ def _check_hydro(cfg) -> None:
         raise PrecheckError(f"ship.fluid_memory: no *ABC.mat fit beside {ship.hydro_file}; allowed: false")
 
 
+def _check_objective(cfg) -> None:
+    """``objective`` (the float a job returns to a Hydra sweeper) names metrics, and not with a grid."""
+    if cfg.objective is None:
+        return
+    from dpexp.apps.tune_objective import terms_of
+
+    terms_of(cfg.objective, "objective")  # TuneInputError, a ValueError: one line
+    if cfg.grid is not None:
+        raise PrecheckError("objective: not with a grid (a job of many runs); allowed: null with grid=...")
+
+
 def _grid_size(cfg: dict) -> int:
     """Validate every point of the job's grid; the number of points (1 without a grid)."""
     from omegaconf import OmegaConf
@@ -195,8 +206,17 @@ def _check_budget(typed_jobs: list) -> None:
     check_resources(typed_jobs)  # resource budget: (typed Config, grid points) per job
 
 
+def plugin_sweeper(overrides: list[str]) -> bool:
+    """Whether a sweeper other than Hydra's basic one is chosen (``hydra/sweeper=NAME``): such a plugin
+    (an optimiser) decides its jobs as it runs, so they cannot be listed beforehand."""
+    return any(o.split("=", 1)[0].lstrip("+") == "hydra/sweeper" and o.split("=", 1)[1:] != ["basic"]
+               for o in overrides)
+
+
 def check_overrides(overrides: list[str], multirun: bool) -> int:
     """Validate every job (and every grid point) the overrides describe; returns the number of jobs.
+    With a sweeper plugin (:func:`plugin_sweeper`) only the job of the fixed overrides is validated (the
+    plugin's own sweep syntax and ``hydra.sweeper.*`` are its to check), and 1 is returned.
 
     Raises PrecheckError (one line) on the first bad one, before anything is written.
     """
@@ -210,18 +230,22 @@ def check_overrides(overrides: list[str], multirun: bool) -> int:
     typed_jobs = []
     try:
         parser = _parser()
-        if multirun:
+        plugin = multirun and plugin_sweeper(overrides)
+        if plugin:
+            jobs = [[o.input_line for o in parser.parse_overrides(overrides) if not o.is_sweep_override()]]
+        elif multirun:
             jobs = _expand(overrides, parser)
         else:
             _no_sweeps(parser.parse_overrides(overrides))
             jobs = [overrides]
         for job in jobs:
             cfg, full = job_config(job, cache, parser)
-            if not multirun and full.hydra.sweeper.get("params"):
+            if not multirun and not plugin and full.hydra.sweeper.get("params"):
                 raise PrecheckError("hydra.sweeper.params: a sweep file (+sweep=NAME) needs -m "
                                     "(dpexp run -m ...); allowed without -m: no sweep file")
             _check_output_dir(full, multirun)
             typed = validate(cfg)
+            _check_objective(typed)
             _check_hydro(typed)
             typed_jobs.append((typed, _grid_size(cfg)))
         _check_budget(typed_jobs)
