@@ -26,11 +26,14 @@ install: $(STAMP)  ## create .venv and install dpexp with its test tools
 run: $(STAMP)  ## one run on the embedded defaults (the paper's Example 1) into runs/
 	$(BIN)/dpexp run
 
+# one pytest-xdist worker per CPU; tests marked with one xdist_group share a worker (and its fixtures)
+XDIST := -n auto --dist loadgroup
+
 test: $(STAMP)  ## the whole test suite (slow tests included), as CI runs it
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q $(XDIST)
 
 test-fast: $(STAMP)  ## the test suite without the tests marked slow
-	$(BIN)/pytest -q -m "not slow"
+	$(BIN)/pytest -q $(XDIST) -m "not slow"
 
 report: $(STAMP)  ## the paper's Table 1 and Figs. 1-2 into runs/report (runs what is missing)
 	$(BIN)/dpexp report

@@ -15,6 +15,9 @@ from dpexp.numerics.layout import ENV, PLANT
 from dpexp.physics.loads import crossflow, wind
 from dpexp.physics.wind import BLENDERMANN, wind_force
 
+# on one pytest-xdist worker: its module fixtures are computed once
+pytestmark = pytest.mark.xdist_group("environment")
+
 AT_REST = ["sim.eta0=[0,0,0]", "sim.duration=1", "sensors=ideal", "sea.waves.enabled=false",
            "sea.bias.enabled=false", "controller=open_loop"]
 

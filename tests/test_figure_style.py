@@ -20,6 +20,9 @@ from dpexp.apps.capability_plot import write_plot
 from dpexp.apps.report import style
 from dpexp.apps.report.sweep_plots import plot_sweep
 
+# on one pytest-xdist worker: the session's short report (conftest.report_dir) is made once
+pytestmark = pytest.mark.xdist_group("report")
+
 WIDTHS = {round(style.ONE_COLUMN * style.PNG_DPI), round(style.TWO_COLUMN * style.PNG_DPI)}  # pixels
 
 

@@ -28,6 +28,9 @@ from dpexp.apps.precheck import PrecheckError, _grid_size
 from dpexp.config.ranges import RANGES, range_of, range_text
 from dpexp.config.validation import ConfigError, validate
 
+# on one pytest-xdist worker: its module fixtures are computed once
+pytestmark = pytest.mark.xdist_group("fuzz")
+
 BASES = {name: OmegaConf.to_container(compose(ov), resolve=True) for name, ov in {
     "proposed": [], "baseline": ["controller=baseline"], "open_loop": ["controller=open_loop"],
     "pid": ["controller=pid", "observer=passive"], "semisub": ["ship=semisub"],

@@ -22,6 +22,9 @@ from dpexp.apps import ship_import
 from dpexp.physics import hydro
 from dpexp.physics.hydro import HydroDB
 
+# on one pytest-xdist worker: its module fixtures are computed once
+pytestmark = pytest.mark.xdist_group("hydro")
+
 
 def _mss_dir() -> Path:
     if os.environ.get("DPEXP_MSS_DIR"):

@@ -17,6 +17,9 @@ from dpexp.apps import reuse, sweep
 from dpexp.cli import main
 from dpexp.io.store import RunFileError, RunResult, load_run, read_summary, write_metrics, write_run
 
+# on one pytest-xdist worker: its module fixtures are computed once
+pytestmark = pytest.mark.xdist_group("readers")
+
 
 def _result(status: str = "ok", k2: float = 1.0, config: str = "a: 1\n", inputs: dict | None = None
             ) -> RunResult:

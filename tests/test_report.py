@@ -14,6 +14,9 @@ from dpexp.apps.report import cases, figures, sweep_plots, table1
 from dpexp.apps.report.main import main, run_report
 from tests.report_helpers import DURATION, assert_second_call_reuses, copy_report
 
+# on one pytest-xdist worker: the session's short report (conftest.report_dir) is made once
+pytestmark = pytest.mark.xdist_group("report")
+
 
 def _csv(path: Path) -> dict[tuple[str, str, str], dict[str, str]]:
     with open(path, newline="") as fh:

@@ -17,6 +17,9 @@ from dpexp.apps.report.main import run_report
 from dpexp.apps.report.observer_figure import build_observer_figure, rotate_to_earth
 from tests.report_helpers import DURATION, assert_second_call_reuses, copy_report, drawn_figure, rows_by_case
 
+# on one pytest-xdist worker: the session's short report (conftest.report_dir) is made once
+pytestmark = pytest.mark.xdist_group("report")
+
 
 def test_every_case_is_present_once(report_dir: Path) -> None:
     keys = [c.key for c in industrial.COMPARISON]

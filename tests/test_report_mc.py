@@ -17,6 +17,9 @@ from dpexp.apps.report.main import main, run_report
 from dpexp.io.store import read_header
 from tests.report_helpers import DURATION, copy_report
 
+# on one pytest-xdist worker: the session's short report (conftest.report_dir) is made once
+pytestmark = pytest.mark.xdist_group("report")
+
 T_975_3 = 3.182446305284263  # Student's t, 97.5 % quantile, 3 degrees of freedom (printed tables)
 
 

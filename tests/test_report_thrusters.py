@@ -16,6 +16,9 @@ from dpexp.apps.report.main import run_report
 from dpexp.apps.report.thruster_figure import WINDOW, build_thruster_figure, saturated_spans, thruster_names
 from tests.report_helpers import DURATION, assert_second_call_reuses, copy_report, drawn_figure, rows_by_case
 
+# on one pytest-xdist worker: the session's short report (conftest.report_dir) is made once
+pytestmark = pytest.mark.xdist_group("report")
+
 
 def test_every_thruster_case_is_present_with_its_overrides(report_dir: Path) -> None:
     keys = [c.key for c in thrusters.CASES]

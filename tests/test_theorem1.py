@@ -15,6 +15,9 @@ from dpexp.apps.api import compose, simulate
 from dpexp.apps.report import cases as cs
 from dpexp.apps.report import law_terms, network_share, theorem1
 
+# on one pytest-xdist worker: its module fixtures are computed once
+pytestmark = pytest.mark.xdist_group("theorem1")
+
 DURATION = 30.0  # s: short runs (the kernels are compiled once per session)
 
 

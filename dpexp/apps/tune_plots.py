@@ -1,4 +1,5 @@
-"""A study's figures, PNG and PDF (dpexp.apps.report.figures.write_png_pdf), from the study alone:
+"""A study's figures, PNG and PDF in the report's journal style (dpexp.apps.report.style.write_png_pdf),
+from the study alone:
 ``history`` (each objective against the trial number, with the best so far for one objective), ``pareto``
 (the first two objectives, the Pareto set marked; several objectives only) and ``importance`` (Optuna's
 parameter importances, PED-ANOVA, per objective; with at least two complete trials)."""
@@ -10,7 +11,7 @@ from pathlib import Path
 
 from optuna.trial import TrialState
 
-from dpexp.apps.report.figures import write_png_pdf
+from dpexp.apps.report.style import figsize, write_png_pdf
 from dpexp.apps.tune_eval import Setup
 
 
@@ -27,7 +28,7 @@ def _history(study, setup: Setup):
 
     done = _complete(study)
     n = len(setup.objectives)
-    fig, axes = plt.subplots(n, 1, figsize=(7, 2.6 * n), squeeze=False)
+    fig, axes = plt.subplots(n, 1, figsize=figsize(2, 2.2 * n), squeeze=False)
     for i, (o, ax) in enumerate(zip(setup.objectives, axes[:, 0], strict=True)):
         ok = [t for t in done if _feasible(t)]
         bad = [t for t in done if not _feasible(t)]
@@ -55,7 +56,7 @@ def _pareto(study, setup: Setup):
 
     done = _complete(study)
     front = {t.number for t in study.best_trials}
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    fig, ax = plt.subplots(figsize=figsize(1, 3.0))
     for group, style, label in (([t for t in done if t.number not in front and _feasible(t)], "o", "trial"),
                                 ([t for t in done if not _feasible(t)], "x", "infeasible"),
                                 ([t for t in done if t.number in front], "*", "Pareto set")):
@@ -88,7 +89,7 @@ def importances(study, setup: Setup) -> list[dict[str, float]]:
 def _importance(study, setup: Setup, found: list[dict[str, float]]):
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(found), figsize=(4.5 * len(found), 3), squeeze=False)
+    fig, axes = plt.subplots(1, len(found), figsize=figsize(1 if len(found) == 1 else 2, 2.6), squeeze=False)
     for o, imp, ax in zip(setup.objectives, found, axes[0], strict=True):
         keys = list(imp)[::-1]
         ax.barh(keys, [imp[k] for k in keys])
