@@ -23,6 +23,7 @@ from pathlib import Path
 
 from dpexp.apps.report import cases as cs
 from dpexp.apps.report import (
+    claims,
     industrial,
     mc_section,
     network_share,
@@ -30,6 +31,7 @@ from dpexp.apps.report import (
     theorem1,
     thruster_section,
     thrusters,
+    unknowns_section,
 )
 from dpexp.apps.report.args import DEFAULT_OUT, USAGE, BadInputError, parse_report_args
 
@@ -228,15 +230,20 @@ def run_report(out: Path = DEFAULT_OUT, duration: float = cs.DEFAULT_DURATION, s
         more_inputs, bands, info = mc_section.figure_extra(out, mc, ex)
         files += figures.write_figure(out, ex, pair, table1.figure_info(ex, runs, duration) + info,
                                       inputs + more_inputs, bands)
+    unk = unknowns_section.run(out, duration, tuple(overrides), progress)
+    t1, share = theorem1.compute(runs), network_share.compute(runs)
+    evidence = claims.evidence(mc_section.metrics(mc, runs), t1[0], share, unk)
     # each (files, report.md lines): Monte Carlo, Theorem 1 along the runs (eqs. 27-33), the terms of tau
-    # (eq. 23), the industrial comparison, the thrusters
-    sections = [mc_section.write(out, mc), theorem1.write(out, runs), network_share.write(out, runs),
+    # (eq. 23), the claims, the unknowns, the industrial comparison, the thrusters
+    sections = [mc_section.write(out, mc), theorem1.write(out, runs, t1),
+                network_share.write(out, runs, share), claims.write(out, evidence),
+                unknowns_section.write(out, unk, duration),
                 industrial.write(out, runs, duration), thruster_section.write(out, runs)]
     report = out / "report.md"
     files += [*(f for part, _ in sections for f in part), report]
     lines = [line for _, part in sections for line in part]
-    text = report_markdown(out, files, ran + mc.ran, runs, cells, duration, seeds, lines, tuple(overrides),
-                           mc.total(jobs))
+    text = report_markdown(out, files, ran + mc.ran + unk.ran, runs, cells, duration, seeds, lines,
+                           tuple(overrides), mc.total(jobs) + len(unk.jobs) - len(cs.CASES))
     report.write_text(text)
     return files
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from dpexp.apps.report import cases as cs
 from dpexp.apps.report import mc_bands, mc_table
 from dpexp.apps.report import montecarlo as mc
 
@@ -105,6 +106,14 @@ def _notes(lines: list[mc_table.Line]) -> list[str]:
         out.append(f"- Ex. {ln.example}, {ln.row.label}: proposed − baseline = {mean} {ln.row.unit} "
                    f"{interval} over {d.n} paired seeds: {d.verdict}.")
     return out
+
+
+def metrics(runs: MonteCarlo, seed0: dict[str, list]) -> dict[str, list[dict[str, float]]]:
+    """Per paper case, each seed's /metrics: the Monte Carlo runs' when it is on, else seed 0's
+    (``seed0``: the report's runs per case key)."""
+    if runs.on:
+        return mc.metrics_of(runs.jobs)
+    return {k: [r.metrics for r in rs] for k, rs in seed0.items() if k in {c.key for c in cs.CASES}}
 
 
 def write(out: Path, runs: MonteCarlo) -> tuple[list[Path], list[str]]:

@@ -200,10 +200,12 @@ def section(rows: dict[str, list[dict]]) -> list[str]:
             "are in `network_share.csv`.", "", markdown(rows), bias_sentence(rows), ""]
 
 
-def write(out: Path, runs: dict[str, list]) -> tuple[list[Path], list[str]]:
-    """network_share.csv and network_share.md; return the files and report.md's section."""
+def write(out: Path, runs: dict[str, list], rows: dict[str, list[dict]] | None = None
+          ) -> tuple[list[Path], list[str]]:
+    """network_share.csv and network_share.md (``rows``: :func:`compute` of ``runs``, if the caller has
+    it); return the files and report.md's section."""
     out = Path(out)
-    rows = compute(runs)
+    rows = compute(runs) if rows is None else rows
     text = "## The network's share of tau (eq. 23), after settling\n\n" + markdown(rows) + "\n" \
         + bias_sentence(rows) + "\n"
     md = atomic_write(out / "network_share.md", lambda tmp: tmp.write_text(text))

@@ -251,12 +251,14 @@ def section(rows: dict[str, dict]) -> list[str]:
             _gains(rows["proposed_example1"]), "", slack, ""]
 
 
-def write(out: Path, runs: dict[str, list]) -> tuple[list[Path], list[str]]:
-    """theorem1.csv, theorem1.md and fig_theorem1.png/.pdf; return the files and report.md's section."""
+def write(out: Path, runs: dict[str, list], computed: tuple[dict, dict] | None = None
+          ) -> tuple[list[Path], list[str]]:
+    """theorem1.csv, theorem1.md and fig_theorem1.png/.pdf (``computed``: :func:`compute` of ``runs``, if
+    the caller has it); return the files and report.md's section."""
     from dpexp.apps.report.figures import write_png_pdf
 
     out = Path(out)
-    rows, curves = compute(runs)
+    rows, curves = compute(runs) if computed is None else computed
     files = [write_csv(out / "theorem1.csv", rows)]
     text = "## Theorem 1 (eqs. 27-33)\n\n" + markdown(rows)
     files.append(atomic_write(out / "theorem1.md", lambda tmp: tmp.write_text(text)))
