@@ -10,9 +10,10 @@ The first form runs whatever is missing of the four paper cases, of the comparis
 thruster cases' (:mod:`dpexp.apps.report.thrusters`: the same laws with the ships' thrusters) into
 ``report.out`` (default ``runs/report``), reuses the runs that exist (same resolved config), and writes
 table1.csv/.md/.tex, comparison.csv/.md, thrusters.csv/.md, fig1/fig2 (PNG and PDF, one PNG per panel),
-fig_observer, fig_thrusters, report.md and table1_mc.csv/.md (:mod:`dpexp.apps.report.mc_section`), with
-the config overrides (:mod:`dpexp.apps.report.overrides`). The second plots metrics against gains from a
-sweep's ``metrics.csv``. Exit codes: 0 success, 2 bad input (one line on stderr).
+fig_observer, fig_thrusters, report.md, table1_mc.csv/.md (:mod:`dpexp.apps.report.mc_section`), theorem1,
+network_share, claims.md (:mod:`~dpexp.apps.report.claims`) and unknowns.csv with fig_unknowns
+(:mod:`~dpexp.apps.report.unknowns`), with the config overrides (:mod:`dpexp.apps.report.overrides`). The
+second plots metrics against gains from a sweep's ``metrics.csv``. Exit codes: 0 success, 2 bad input.
 """
 
 from __future__ import annotations
@@ -177,9 +178,9 @@ def report_markdown(out: Path, files: list[Path], ran: list[cs.Job], runs: dict[
              f"report.duration={duration:g} report.out={out}{''.join(' ' + o for o in overrides)}`.", "",
              "## Runs", "", *mc_section.run_lines(seeds, overrides, _why_horizon(duration)),
              f"- This call ran {len(ran)} of {total or sum(map(len, runs.values()))} runs (Table 1's, the "
-             "comparison's, the thruster cases' and the Monte Carlo seeds) and reused the rest (a run is "
-             "reused when its stored "
-             "resolved config equals the one composed now).", "",
+             "comparison's, the thruster cases' and the Monte Carlo seeds; the unknowns' in their section) "
+             "and reused the rest (a run is reused when its stored resolved config equals the one composed "
+             "now).", "",
              "| case | law | directory | status | wave model | created |", "|---|---|---|---|---|---|"]
     for c in cs.CASES:
         r = runs[c.key][0]
@@ -242,8 +243,8 @@ def run_report(out: Path = DEFAULT_OUT, duration: float = cs.DEFAULT_DURATION, s
     report = out / "report.md"
     files += [*(f for part, _ in sections for f in part), report]
     lines = [line for _, part in sections for line in part]
-    text = report_markdown(out, files, ran + mc.ran + unk.ran, runs, cells, duration, seeds, lines,
-                           tuple(overrides), mc.total(jobs) + len(unk.jobs) - len(cs.CASES))
+    text = report_markdown(out, files, ran + mc.ran, runs, cells, duration, seeds, lines, tuple(overrides),
+                           mc.total(jobs))
     report.write_text(text)
     return files
 

@@ -10,7 +10,6 @@ import math
 from dpexp.apps.report import cases as cs
 from dpexp.apps.report import unknowns as un
 
-
 COLOURS = ("tab:red", "tab:purple", "tab:blue")  # the cell only grows, grows or shrinks, only shrinks
 
 

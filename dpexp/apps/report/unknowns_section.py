@@ -169,7 +169,8 @@ def write(out: Path, res: un.Result, duration: float) -> tuple[list[Path], list[
     files += write_png_pdf(out, "fig_unknowns", lambda: tornado.draw(res), [], tornado.__file__)
     text = ["## The unknowns: modelling choices the paper does not fix", "",
             "One at a time, each choice's variants added to the report's config (seed 0, the paper's four "
-            "cases; runs in `unknowns/<variant>/`), then a search over the most influential ones "
+            f"cases; runs in `unknowns/<variant>/`; this call ran {len(res.ran)} of {len(res.jobs)}, the "
+            "default's being Table 1's own), then a search over the most influential ones "
             "(`dpexp.apps.report.unknowns`). Distance: RMS over Table 1's 16 cells of ln(dpexp / paper), "
             "a settling time that never comes on one side only counting ln 10; influence: the same "
             "against the report's default. Every cell of every variant is in `unknowns.csv`; the tornado "
