@@ -190,3 +190,16 @@ def test_the_report_writes_claims_and_unknowns(report_dir: Path) -> None:
     assert (report_dir / "fig_unknowns.pdf").is_file()
     assert (report_dir / "unknowns" / "controller.K1_scale=2" / "proposed_example1" / "run.h5").is_file()
     assert "## The unknowns" in (report_dir / "report.md").read_text()
+
+
+def test_value_overrides_set_on_a_copy_equal_composing_them() -> None:
+    from dpexp.apps.report import overrides
+    from dpexp.io.store import config_text
+
+    own = tuple(cases.overrides(cases.CASES[1], 60.0, 0))
+    box = un.box_as_eta_nu([-2, -2, -0.1, -2, -2, -0.02], [20, 20, 0.2, 1, 1, 0.01], [0.012, 0.015, 0.02])
+    values = ["sea.bias.T=[100,100,100]", "ship.hydro_file=null", "sea.wind.convention=from", *box]
+    fast = overrides.set_values(overrides.compose_case(own, (), ())[1], values)
+    slow = overrides.compose_case(own, (), tuple(values))[1]
+    assert config_text(fast) == config_text(slow)
+    assert list(fast.sea.bias.T) == [100, 100, 100] and fast.ship.hydro_file is None

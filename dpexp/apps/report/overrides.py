@@ -185,3 +185,15 @@ def with_seed(cfg: DictConfig, seed: int, eta0: list[float] | None = None) -> Di
     if eta0 is not None:
         out.sim.eta0 = [float(v) for v in eta0]
     return out
+
+
+def set_values(cfg: DictConfig, values: list[str]) -> DictConfig:
+    """Set value overrides (``key=value`` of keys the config has, no groups) on ``cfg`` in place, as Hydra
+    sets them (``OmegaConf.update(..., merge=True)`` of the parsed value), and return it: the same config
+    as composing with them last (a test checks the resolved text), without composing again. ``cfg`` is
+    a copy (:func:`compose_case` returns one)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    for ov in OverridesParser.create().parse_overrides(list(values)):
+        OmegaConf.update(cfg, ov.key_or_group, ov.value(), merge=True)
+    return cfg

@@ -19,19 +19,24 @@ SUBDIR = "unknowns"  # <out>/unknowns/<variant>/<case>/run.h5
 
 def jobs_of(out: Path, duration: float, extra: tuple[str, ...], variant: un.Variant) -> list[cs.Job]:
     """The four paper cases' seed-0 jobs of ``variant``: the report's own runs (Table 1's) when it needs
-    none, else its runs under ``<out>/unknowns/<slug>/``, composed with the user's overrides ``extra``
-    and then the variant's (:func:`dpexp.apps.report.overrides.compose_case`)."""
-    from dpexp.apps.report.overrides import compose_case
+    none, else its runs under ``<out>/unknowns/<slug>/``: composed with the user's overrides ``extra``
+    and the variant's group overrides (:func:`dpexp.apps.report.overrides.compose_case`, cached), then
+    the variant's value overrides set on that copy (:func:`dpexp.apps.report.overrides.set_values`:
+    composing each variant again would cost most of the analysis's time)."""
+    from dpexp.apps.report.overrides import compose_case, set_values
     from dpexp.io.store import config_text
 
     dur = duration if variant.duration is None else variant.duration
+    groups = tuple(o for o in variant.overrides if "." not in o.split("=", 1)[0])
+    values = [o for o in variant.overrides if o not in groups]
     jobs = []
     for case in cs.CASES:
         own = tuple(cs.overrides(case, dur, 0))
-        applied, cfg = compose_case(own, case.feed, (*extra, *variant.overrides))
+        applied, base = compose_case(own, case.feed, (*extra, *groups))
+        cfg = set_values(base, values)
         path = (cs.run_dir(out, case, 0) if not variant.runs else Path(out) / SUBDIR / variant.slug()
                 / case.key) / "run.h5"
-        jobs.append(cs.Job(case, 0, [*own, *applied], config_text(cfg), path, cfg))
+        jobs.append(cs.Job(case, 0, [*own, *applied, *values], config_text(cfg), path, cfg))
     return jobs
 
 
