@@ -68,8 +68,8 @@ def evidence(metrics: dict[str, list[dict[str, float]]], theorem: dict[str, dict
     """The :class:`Evidence` of a report: ``metrics`` per case and seed, the Theorem 1 and network-share
     rows, and ``unknowns`` (a :class:`dpexp.apps.report.unknowns.Result`) for the variants."""
     variants = {} if unknowns is None else {
-        f"{v.choice}: {v.label}": {k: [x] for k, x in unknowns.cells[v.label].items()}
-        for v in unknowns.variants()}
+        v.label if "=" in v.label else f"{v.choice}: {v.label}":
+            {k: [x] for k, x in unknowns.cells[v.label].items()} for v in unknowns.variants()}
     return Evidence(table_values(metrics), theorem, share, variants)
 
 

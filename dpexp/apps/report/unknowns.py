@@ -111,7 +111,7 @@ def choices(base) -> list[Choice]:
             Variant("horizon", f"{d:g} s", (), d) for d in (0.6 * dur, 2.0 * dur))),
         Choice("mean-deviation window", "post-processing (mean_abs_*_settled)", "the whole run", (
             Variant("mean-deviation window", "after settling", window="settled"),)),
-        one("velocity the law sees", "observer, controller.velocity", f"{ctl.velocity} (true LF nu)".lower(),
+        one("velocity the law sees", "observer, controller.velocity", f"{str(ctl.velocity).lower()} (LF nu)",
             ("observer's nu_hat", ("observer=passive", "controller.velocity=observer"))),
         one("wave tables", "ship.hydro_file", "MSS tables (shipped vessel)",
             ("built-in approximation", ("ship.hydro_file=null",))),
