@@ -22,6 +22,7 @@ import numpy as np
 
 from dpexp.apps.report import cases as cs
 from dpexp.apps.report import montecarlo as mc
+from dpexp.apps.report import unknowns as un
 from dpexp.apps.report.table1 import PAPER_TABLE1, ROWS_T1
 from dpexp.io.atomic import atomic_write
 
@@ -64,7 +65,7 @@ def table_values(metrics: dict[str, list[dict[str, float]]]) -> Values:
 
 
 def evidence(metrics: dict[str, list[dict[str, float]]], theorem: dict[str, dict],
-             share: dict[str, list[dict]], unknowns=None) -> Evidence:
+             share: dict[str, list[dict]], unknowns: un.Result | None = None) -> Evidence:
     """The :class:`Evidence` of a report: ``metrics`` per case and seed, the Theorem 1 and network-share
     rows, and ``unknowns`` (a :class:`dpexp.apps.report.unknowns.Result`) for the variants."""
     variants = {} if unknowns is None else {

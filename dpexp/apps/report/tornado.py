@@ -6,9 +6,13 @@ per cent of the report's value, the choices ordered by influence (largest at the
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from dpexp.apps.report import cases as cs
 from dpexp.apps.report import unknowns as un
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 COLOURS = ("tab:red", "tab:purple", "tab:blue")  # the cell only grows, grows or shrinks, only shrinks
 
@@ -39,7 +43,7 @@ def spans(res: un.Result) -> tuple[list[str], dict[tuple[str, str], list[tuple[f
     return [c.name for c in ranked], out
 
 
-def draw(res: un.Result):
+def draw(res: un.Result) -> Figure:
     """The figure: a 4 x 4 grid of tornado panels (rows: Table 1's indices, columns: the cases)."""
     import matplotlib
 
@@ -69,5 +73,6 @@ def draw(res: un.Result):
     for ax in axes[:, 0]:
         ax.tick_params(axis="y", labelsize=7)
     fig.suptitle("Unknowns, one at a time: the span of each choice's effect on every Table 1 cell "
-                 "(Hu et al. 2019, Table 1; seed 0)")
+                 "(Hu et al. 2019, Table 1; seed 0)\nred: the cell only grows over the choice's variants, "
+                 "blue: only shrinks, purple: both")
     return fig

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Iterator
 from pathlib import Path
 
 from dpexp.apps.report import cases as cs
@@ -104,7 +105,7 @@ def _short(x: float) -> str:
     return "never" if not math.isfinite(x) else f"{x:.4g}"
 
 
-def _rows(res: un.Result):
+def _rows(res: un.Result) -> Iterator[tuple[str, str, str, un.Variant]]:
     """(kind, choice, keys, variant) per variant line of the CSV, the default first."""
     yield "default", un.DEFAULT.label, "", un.DEFAULT
     for c in res.choices:
