@@ -10,9 +10,10 @@ The first form runs whatever is missing of the four paper cases, of the comparis
 thruster cases' (:mod:`dpexp.apps.report.thrusters`: the same laws with the ships' thrusters) into
 ``report.out`` (default ``runs/report``), reuses the runs that exist (same resolved config), and writes
 table1.csv/.md/.tex, comparison.csv/.md, thrusters.csv/.md, fig1/fig2 (PNG and PDF, one PNG per panel),
-fig_observer, fig_thrusters, report.md and table1_mc.csv/.md (:mod:`dpexp.apps.report.mc_section`), with
-the config overrides (:mod:`dpexp.apps.report.overrides`). The second plots metrics against gains from a
-sweep's ``metrics.csv``. Exit codes: 0 success, 2 bad input (one line on stderr).
+fig_observer, fig_thrusters, report.md, table1_mc.csv/.md (:mod:`dpexp.apps.report.mc_section`), theorem1,
+network_share, claims.md (:mod:`~dpexp.apps.report.claims`) and unknowns.csv with fig_unknowns
+(:mod:`~dpexp.apps.report.unknowns`), with the config overrides (:mod:`dpexp.apps.report.overrides`). The
+second plots metrics against gains from a sweep's ``metrics.csv``. Exit codes: 0 success, 2 bad input.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from pathlib import Path
 
 from dpexp.apps.report import cases as cs
 from dpexp.apps.report import (
+    claims,
     industrial,
     mc_section,
     network_share,
@@ -30,6 +32,7 @@ from dpexp.apps.report import (
     theorem1,
     thruster_section,
     thrusters,
+    unknowns_section,
 )
 from dpexp.apps.report.args import DEFAULT_OUT, USAGE, BadInputError, parse_report_args
 
@@ -175,9 +178,9 @@ def report_markdown(out: Path, files: list[Path], ran: list[cs.Job], runs: dict[
              f"report.duration={duration:g} report.out={out}{''.join(' ' + o for o in overrides)}`.", "",
              "## Runs", "", *mc_section.run_lines(seeds, overrides, _why_horizon(duration)),
              f"- This call ran {len(ran)} of {total or sum(map(len, runs.values()))} runs (Table 1's, the "
-             "comparison's, the thruster cases' and the Monte Carlo seeds) and reused the rest (a run is "
-             "reused when its stored "
-             "resolved config equals the one composed now).", "",
+             "comparison's, the thruster cases' and the Monte Carlo seeds; the unknowns' in their section) "
+             "and reused the rest (a run is reused when its stored resolved config equals the one composed "
+             "now).", "",
              "| case | law | directory | status | wave model | created |", "|---|---|---|---|---|---|"]
     for c in cs.CASES:
         r = runs[c.key][0]
@@ -228,9 +231,14 @@ def run_report(out: Path = DEFAULT_OUT, duration: float = cs.DEFAULT_DURATION, s
         more_inputs, bands, info = mc_section.figure_extra(out, mc, ex)
         files += figures.write_figure(out, ex, pair, table1.figure_info(ex, runs, duration) + info,
                                       inputs + more_inputs, bands)
+    unk = unknowns_section.run(out, duration, tuple(overrides), progress)
+    t1, share = theorem1.compute(runs), network_share.compute(runs)
+    evidence = claims.evidence(mc_section.metrics(mc, runs), t1[0], share, unk)
     # each (files, report.md lines): Monte Carlo, Theorem 1 along the runs (eqs. 27-33), the terms of tau
-    # (eq. 23), the industrial comparison, the thrusters
-    sections = [mc_section.write(out, mc), theorem1.write(out, runs), network_share.write(out, runs),
+    # (eq. 23), the claims, the unknowns, the industrial comparison, the thrusters
+    sections = [mc_section.write(out, mc), theorem1.write(out, runs, t1),
+                network_share.write(out, runs, share), claims.write(out, evidence),
+                unknowns_section.write(out, unk, duration),
                 industrial.write(out, runs, duration), thruster_section.write(out, runs)]
     report = out / "report.md"
     files += [*(f for part, _ in sections for f in part), report]
