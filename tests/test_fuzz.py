@@ -38,13 +38,15 @@ BASES = {name: OmegaConf.to_container(compose(ov), resolve=True) for name, ov in
                    "controller.tuning=direct", "controller.Kp=[1e5,1e5,1e8]", "controller.Kd=[1e6,1e6,1e9]",
                    "controller.Ki=[1e3,1e3,1e6]", "controller.tau_max=[1e6,1e6,1e8]",
                    "controller.T_aw=[50,50,50]"],
-    "grid": ["grid=k1_k2", "sea=calm"], "capability": ["capability=default"]}.items()}
+    "grid": ["grid=k1_k2", "sea=calm"], "capability": ["capability=default"], "tune": ["tune=default"]
+}.items()}
 # The base config whose law has a RANGES key (the proposed law's unless named here).
 RANGE_BASE = {"controller.tau": "open_loop",
               **{f"ship.thrusters.{k}": "semisub" for k in ("angle0", "angle_min", "angle_max", "rate")},
               **{f"controller.{k}": "pid" for k in ("omega_n", "zeta", "ki_ratio")},
               **{f"controller.{k}": "pid_direct" for k in ("Kp", "Kd", "Ki", "tau_max", "T_aw")},
-              **{k: "capability" for k in RANGES if k.startswith("capability.")}}
+              **{k: "capability" for k in RANGES if k.startswith("capability.")},
+              **{k: "tune" for k in RANGES if k.startswith("tune.")}}
 HOSTILE = [math.nan, math.inf, -math.inf, 1e308, -1e308, -1, -1.5, 0, 0.0, 1, 2**63, 2**64, 2**70, -2**70,
            10**400, 10**5000, "abc", "", "1e3", "???", [], [0.0], [1, 2, 3, 4], [[1, 2], [3]], {}, {"x": 1},
            None, True, False]
@@ -173,12 +175,12 @@ def _with(base: dict, path: tuple, value) -> dict:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", sorted(BASES))
+@pytest.mark.parametrize("name", sorted(set(BASES) - {"tune"}))  # a tune space: dpexp.apps.tune_space
 def test_every_place_with_every_hostile_value(name, run_dir):
     """One mutation at a time, exhaustively: every place of the config, every hostile value."""
     own = {"proposed": None, "baseline": ("controller",), "open_loop": ("controller",),
            "pid": ("controller", "observer"), "pid_direct": ("controller",), "semisub": ("ship",),
-           "grid": ("grid",), "capability": ("capability",)}[name]
+           "grid": ("grid",), "capability": ("capability",), "tune": ("tune",)}[name]
     counts, seen = {"refused": 0, "ran": 0}, set()
     for path in [p for p in PLACES[name] if own is None or p[0] in own]:
         for value in candidates(path):

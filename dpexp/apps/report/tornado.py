@@ -50,8 +50,10 @@ def draw(res: un.Result) -> Figure:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from dpexp.apps.report.style import figsize
+
     names, bars = spans(res)
-    fig, axes = plt.subplots(len(un.ROWS_T1), len(cs.CASES), figsize=(16, 13), layout="constrained",
+    fig, axes = plt.subplots(len(un.ROWS_T1), len(cs.CASES), figsize=figsize(2, 9.0), layout="constrained",
                              sharey=True)
     ys = list(range(len(names)))[::-1]
     for i, row in enumerate(un.ROWS_T1):
@@ -61,18 +63,18 @@ def draw(res: un.Result) -> Figure:
             for y, (lo, hi, note) in zip(ys, bars[(row.key, case.key)], strict=True):
                 ax.barh(y, hi - lo, left=lo, color=COLOURS[(lo < 0.0) - (hi > 0.0) + 1], alpha=0.75)
                 if note:
-                    ax.text(0.0, y, " " + note, va="center", fontsize=6)
+                    ax.text(0.0, y, " " + note, va="center", fontsize=5)
             ax.axvline(0.0, color="k", lw=0.8)
             ax.set_title(f"{row.label}, {case.label}\nreport: {ref:.4g} {row.unit}"
-                         if math.isfinite(ref) else f"{row.label}, {case.label}\nreport: never", fontsize=8)
+                         if math.isfinite(ref) else f"{row.label}, {case.label}\nreport: never", fontsize=7)
             ax.grid(True, axis="x", alpha=0.3)
-            ax.tick_params(labelsize=7)
+            ax.tick_params(labelsize=6)
             if i == len(un.ROWS_T1) - 1:
-                ax.set_xlabel("change from the report's value (%)", fontsize=8)
+                ax.set_xlabel("change (%)", fontsize=7)
     axes[0, 0].set_yticks(ys, names)
     for ax in axes[:, 0]:
-        ax.tick_params(axis="y", labelsize=7)
-    fig.suptitle("Unknowns, one at a time: the span of each choice's effect on every Table 1 cell "
-                 "(Hu et al. 2019, Table 1; seed 0)\nred: the cell only grows over the choice's variants, "
-                 "blue: only shrinks, purple: both")
+        ax.tick_params(axis="y", labelsize=6)
+    fig.suptitle("Unknowns, one at a time: the span of each choice's effect on every Table 1 cell, in % of "
+                 "the report's value\n(Hu et al. 2019, Table 1; seed 0). Red: the cell only grows over the "
+                 "choice's variants, blue: only shrinks, purple: both", fontsize=8)
     return fig
