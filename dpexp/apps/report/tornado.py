@@ -43,6 +43,12 @@ def spans(res: un.Result) -> tuple[list[str], dict[tuple[str, str], list[tuple[f
     return [c.name for c in ranked], out
 
 
+def _mathtext(label: str) -> str:
+    """A case's column heading (``tau_com, Ex. 1``) with the law's symbol in mathtext."""
+    law, _, example = label.partition(", ")
+    return {"tau": r"$\tau$", "tau_com": r"$\tau_\mathrm{com}$"}.get(law, law) + f", {example}"
+
+
 def draw(res: un.Result) -> Figure:
     """The figure: a 4 x 4 grid of tornado panels (rows: Table 1's indices, columns: the cases)."""
     import matplotlib
@@ -63,10 +69,12 @@ def draw(res: un.Result) -> Figure:
             for y, (lo, hi, note) in zip(ys, bars[(row.key, case.key)], strict=True):
                 ax.barh(y, hi - lo, left=lo, color=COLOURS[(lo < 0.0) - (hi > 0.0) + 1], alpha=0.75)
                 if note:
-                    ax.text(0.0, y, " " + note, va="center", fontsize=5)
+                    ax.text(0.02, y, note.replace("; ", "\n"), va="center", fontsize=5,
+                            transform=ax.get_yaxis_transform())
             ax.axvline(0.0, color="k", lw=0.8)
-            ax.set_title(f"{row.label}, {case.label}\nreport: {ref:.4g} {row.unit}"
-                         if math.isfinite(ref) else f"{row.label}, {case.label}\nreport: never", fontsize=7)
+            head = f"{row.label.removeprefix('mean deviation ')}, {_mathtext(case.label)}"
+            ax.set_title(f"{head}\nreport: {ref:.4g} {row.unit}" if math.isfinite(ref)
+                         else f"{head}\nreport: never", fontsize=7)
             ax.grid(True, axis="x", alpha=0.3)
             ax.tick_params(labelsize=6)
             if i == len(un.ROWS_T1) - 1:
