@@ -1,4 +1,5 @@
-"""The report's runs through the batched grid path: parallel threads of ``dpexp.apps.batch.run_many``
+"""The report's runs through the batched grid path: their loops compiled first in parallel processes
+(dpexp.apps.precompile.warm), then parallel threads of ``dpexp.apps.batch.run_many``
 (dpexp.core.engine.integrate_iter), each run's run.h5 and metrics.json written atomically while the
 threads integrate the next ones, each run directory locked while its run is made."""
 
@@ -26,13 +27,17 @@ def run_jobs(jobs: list, progress: bool = False, workers: int | None = None) -> 
         The one-line errors of runs that failed (each also said on stderr); the report reads their files
         next and runs a missing one again on its own (:func:`dpexp.apps.report.main._load`), which raises.
     """
+    from omegaconf import OmegaConf
     from tqdm import tqdm
 
     from dpexp.apps.api import compose
     from dpexp.apps.batch import run_many
+    from dpexp.apps.precompile import warm
 
-    points = ((job.config if job.config is not None else compose(job.overrides), job.path.parent,
-               list(job.overrides), job.resolved) for job in jobs)
+    configs = [job.config if job.config is not None else compose(job.overrides) for job in jobs]
+    warm(OmegaConf.to_container(c, resolve=True) for c in configs)  # the loops compiled side by side
+    points = ((cfg, job.path.parent, list(job.overrides), job.resolved) for cfg, job in zip(configs, jobs,
+                                                                                               strict=True))
     errors = []
     with tqdm(total=len(jobs), desc="dpexp report: runs", unit="run", disable=not progress) as bar:
         for done in run_many(points, workers):
