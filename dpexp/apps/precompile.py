@@ -71,6 +71,13 @@ def cached(loop) -> bool:
         return False
 
 
+def _quiet() -> None:
+    """Worker initialiser: the compile notice counts as said (the parent process says it once)."""
+    from dpexp.numerics import compile_notice
+
+    compile_notice.install().said = True
+
+
 def _compile(cfg: dict) -> str:
     """Worker: one short run of ``cfg`` (compiles its loop into numba's cache, or loads it)."""
     from dpexp.apps.api import simulate
@@ -96,7 +103,11 @@ def warm(configs: Iterable[dict], workers: int | None = None) -> int:
     n = min(len(loops), workers or os.cpu_count() or 1)
     if n < 2:
         return 0
-    with cf.ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn")) as pool:
+    from dpexp.numerics import compile_notice
+
+    compile_notice.install().on_start(None)  # the one line, said here (the workers keep quiet)
+    with cf.ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"),
+                                initializer=_quiet) as pool:
         for future in [pool.submit(_compile, cfg) for cfg in loops]:
             try:
                 future.result()
