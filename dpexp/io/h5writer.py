@@ -18,6 +18,8 @@ import h5py
 import numpy as np
 from h5py import h5a, h5d, h5ds, h5f, h5g, h5p, h5s, h5t
 
+from dpexp.io import chunks
+
 _open_dataset = h5d.open  # the real one, whatever a test puts in place of h5d
 
 
@@ -98,6 +100,7 @@ class Writer:
         self._lcpl.set_char_encoding(h5t.CSET_UTF8)
         self._scalar = h5s.create(h5s.SCALAR)
         self._types: dict = {}
+        self._pending: list = []  # (dataset name, Future of its deflated chunks: dpexp.io.chunks)
 
     def __enter__(self) -> Writer:
         return self
@@ -107,12 +110,22 @@ class Writer:
             self._close_abandoned()
             return
         try:
+            self._store_pending()
             h5f.flush(self.fid)
         except BaseException:
             self._close_abandoned()
             raise
         self.fid.close()
         os.truncate(self.path, os.stat(self.path).st_size)  # give back what was reserved beyond the end
+
+    def _store_pending(self) -> None:
+        """Write the deflated chunks of the datasets :meth:`dataset` left to the pool."""
+        while self._pending:
+            name, future = self._pending.pop(0)
+            did = _open_dataset(self.fid, name.encode())
+            with self._closing(did):
+                for offset, payload in future.result():
+                    did.write_direct_chunk(offset, payload)
 
     def _abandon(self) -> None:
         if not self._abandoned:
@@ -151,7 +164,10 @@ class Writer:
         did = h5d.create(self.fid, name.encode(), h5t.py_create(data.dtype, logical=True),
                          h5s.create_simple(data.shape), dcpl=dcpl, lcpl=self._lcpl)
         with self._closing(did):
-            if data.size:
+            if dcpl is not None and filters.method == "gzip":  # deflated off this thread, stored at exit
+                rows = dcpl.get_chunk()[0]
+                self._pending.append((name, chunks.submit(data, rows, filters.shuffle, filters.level)))
+            elif data.size:
                 did.write(h5s.ALL, h5s.ALL, data, mtype=h5t.py_create(data.dtype))
             for key, value in attrs.items():
                 self.attr(did, key, value)
