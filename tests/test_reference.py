@@ -12,6 +12,7 @@ import pytest
 from dpexp import compose
 from dpexp.apps.runner import wave_field
 from dpexp.config.validation import validate
+from dpexp.core import batch
 from dpexp.core import engine as eng
 from dpexp.core.problem import build_problem
 from dpexp.core.reference import integrate_reference
@@ -75,7 +76,7 @@ def test_integrate_many_is_bit_identical_to_integrate():
     for cfg in cfgs:
         field, model = wave_field(cfg)
         probs.append(build_problem(cfg, field, model))
-    many = eng.integrate_many(probs, workers=2)
+    many = batch.integrate_many(probs, workers=2)
     for p, m in zip(probs, many, strict=True):
         one = eng.integrate(p)
         np.testing.assert_array_equal(_columns(one), _columns(m))

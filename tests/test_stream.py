@@ -13,6 +13,7 @@ from dpexp import compose
 from dpexp.apps.runner import prepare, run_job
 from dpexp.config import budget
 from dpexp.config.validation import ConfigError, validate
+from dpexp.core import batch
 from dpexp.core import engine as eng
 from dpexp.io.store import load_run
 
@@ -110,6 +111,7 @@ STREAM_FILL = """
 import sys
 from pathlib import Path
 from dpexp.config import budget
+from dpexp.core import batch
 from dpexp import compose
 from dpexp.apps import stream
 budget.STREAM_BYTES = 0
@@ -135,5 +137,5 @@ def test_a_full_disk_fails_a_streamed_run_cleanly(tiny, mode):
 
 def test_the_budget_mirrors_the_engine_constants():
     """dpexp.config.budget runs before the compiled loop is imported (the pre-check), so it keeps copies."""
-    assert (budget.BLOCK, budget.NOISE_CACHE_STEPS, budget.IN_FLIGHT) == (eng.BLOCK, eng.NOISE_CACHE_STEPS,
-                                                                           eng.AHEAD)
+    assert (budget.BLOCK, budget.NOISE_CACHE_STEPS, budget.IN_FLIGHT, budget.BATCHES_IN_FLIGHT) == (
+        eng.BLOCK, eng.NOISE_CACHE_STEPS, batch.AHEAD, batch.AHEAD_BATCHES)

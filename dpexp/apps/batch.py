@@ -13,7 +13,7 @@ from omegaconf import DictConfig
 
 from dpexp.apps.runner import finish, prepare, write_result
 from dpexp.config.validation import validate
-from dpexp.core import engine as eng
+from dpexp.core.batch import integrate_iter
 from dpexp.io.atomic import LOCK, locked
 from dpexp.io.faults import record_failure
 from dpexp.io.store import config_text
@@ -36,7 +36,7 @@ def run_many(points: Iterable[tuple[DictConfig | dict, Path, list[str], str | No
     files; ``resolved`` is the config's text (dpexp.io.store.config_text) when the caller has it already,
     else None. Yields a :class:`Done` per point as it is written. Points are validated and prepared as
     the threads need them, and one run's files are written while the threads integrate the next ones
-    (dpexp.core.engine.integrate_iter), so any number of points streams through bounded memory.
+    (dpexp.core.batch.integrate_iter), so any number of points streams through bounded memory.
 
     Each run directory is locked (dpexp.io.atomic.locked on ``run_dir/.lock``) from before its point is
     prepared until its files are written, so two processes never write one run. With ``reuse``
@@ -65,7 +65,7 @@ def run_many(points: Iterable[tuple[DictConfig | dict, Path, list[str], str | No
             yield queue[-1][-1]
 
     try:
-        for traj in eng.integrate_iter(problems(), workers):
+        for traj in integrate_iter(problems(), workers):
             yield from _drain(found)
             i, resolved, run_dir, overrides, lock, eff, prob = queue.popleft()
             with lock:

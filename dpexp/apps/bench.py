@@ -11,7 +11,7 @@ notch), the proposed law, dt = 0.05 s, log_dt = 0.5 s.
 * reference: the numpy per-step loop (dpexp.core.reference) on 100 s, scaled linearly to 1000 s, and the
   ratio to the compiled 1000 s run.
 * grid: 16, 64 and 256 gain points (controller.K2_scale from 0.5 to 2) of 1000 s through
-  the grid path of ``dpexp run grid=...`` (dpexp.apps.batch.run_many: engine.integrate_iter in threads,
+  the grid path of ``dpexp run grid=...`` (dpexp.apps.batch.run_many: batch.integrate_iter in threads,
   run.h5 and metrics.json written into a temporary directory; runs per second, files included).
 * hydra: ``dpexp run -m`` of 8 short jobs against 1 job (subprocesses): the marginal cost per job, beside
   the same multirun of a no-op Hydra app on dpexp's config (Hydra's own per-job cost).
@@ -114,7 +114,7 @@ def bench_reference(compiled_1000: float) -> dict:
 
 def run_grid(n: int, duration: float, root: Path | None, workers: int | None = None) -> float:
     """n K2_scale points of one ship and sea through the grid path of ``dpexp run grid=...``
-    (dpexp.apps.batch.run_many: validate, prepare, engine.integrate_iter in threads, finish, write run.h5
+    (dpexp.apps.batch.run_many: validate, prepare, batch.integrate_iter in threads, finish, write run.h5
     and metrics.json while the threads go on) when ``root`` is given; without ``root`` the same minus
     the files. Returns the wall time from the job's composed config on (Hydra composes it once per
     job, before the task starts: that cost is in the hydra figures)."""
@@ -124,7 +124,7 @@ def run_grid(n: int, duration: float, root: Path | None, workers: int | None = N
     from dpexp.apps.batch import run_many
     from dpexp.apps.runner import finish, prepare
     from dpexp.config.validation import validate
-    from dpexp.core import engine as eng
+    from dpexp.core import batch
 
     base = OmegaConf.to_container(compose([*BASE, f"sim.duration={duration}"]), resolve=True)
     t = time.perf_counter()
@@ -137,7 +137,7 @@ def run_grid(n: int, duration: float, root: Path | None, workers: int | None = N
             pass
     else:
         prepared = [prepare(validate(cfg)) for cfg, _, _, _ in points]
-        trajs = eng.integrate_iter((prob for _, prob in prepared), workers)
+        trajs = batch.integrate_iter((prob for _, prob in prepared), workers)
         for (eff, prob), traj in zip(prepared, trajs, strict=True):
             finish(eff, prob, traj)
     return time.perf_counter() - t

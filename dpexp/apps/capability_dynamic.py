@@ -13,7 +13,7 @@ level counts as held only when every draw holds (DNV-ST-0111 Level 3 asks for th
 hold; the number of draws is the study's choice).
 
 **The runs.** Every bisection round puts the runs of all (law, direction, seed) still searching into
-one batch of :func:`dpexp.core.engine.integrate_iter` (threads on every core, the compiled loop
+one batch of :func:`dpexp.core.batch.integrate_iter` (threads on every core, the compiled loop
 releases the GIL), each problem prepared as the threads need it; no run file is written, only each run's
 criteria into the study's results file (dpexp.apps.capability_results), so a rerun resumes. A run that
 diverges is a run that did not hold; a point whose config or set-up fails is not held either, said once
@@ -141,7 +141,7 @@ def _integrate(tasks: list[tuple], workers: int | None, failed: dict):
     into ``failed`` under (id(search), seed)."""
     from dpexp.apps.runner import prepare
     from dpexp.config.validation import validate
-    from dpexp.core import engine as eng
+    from dpexp.core import batch
 
     queue: deque = deque()
     said: set[str] = set()
@@ -163,7 +163,7 @@ def _integrate(tasks: list[tuple], workers: int | None, failed: dict):
             queue.append((task, np.deg2rad(eff.sim.eta_d[2]), eff.sim.eta_d))
             yield prob
 
-    for traj in eng.integrate_iter(problems(), workers):
+    for traj in batch.integrate_iter(problems(), workers):
         while done:
             yield done.popleft()
         task, psi_d, eta_d = queue.popleft()

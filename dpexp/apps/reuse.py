@@ -36,7 +36,7 @@ def reusable(run_dir: Path, resolved: str) -> tuple[str, dict] | None:
     and the same content of every input file (:func:`inputs_unchanged`), else None. A run.h5 is complete
     whenever it exists (it is written atomically); a failed run is not reused; an unreadable one is run
     again, with one line on stderr."""
-    from dpexp.io.store import RunFileError, read_header
+    from dpexp.io.store import RunFileError, read_header, same_experiment
 
     path = run_dir / "run.h5"
     if not path.is_file():
@@ -46,7 +46,7 @@ def reusable(run_dir: Path, resolved: str) -> tuple[str, dict] | None:
     except RunFileError as err:
         print(f"dpexp: {err}; running it again", file=sys.stderr)
         return None
-    if head.config != resolved or head.status not in ("ok", "diverged"):
+    if not same_experiment(head.config, resolved) or head.status not in ("ok", "diverged"):
         return None
     return (head.status, head.metrics) if inputs_unchanged(head.inputs, resolved) else None
 

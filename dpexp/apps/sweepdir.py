@@ -177,7 +177,7 @@ def config_difference(old: str, new: str, most: int = 3) -> str:
 def refuse_replacing(run_dir: Path, resolved: str) -> None:
     """Raise SweepDirError if ``run_dir`` holds a finished (ok or diverged) run of another config: a
     result is never replaced by another experiment's (an unreadable or failed run may be redone)."""
-    from dpexp.io.store import RunFileError, read_header
+    from dpexp.io.store import RunFileError, read_header, same_experiment
 
     path = run_dir / "run.h5"
     if not path.is_file():
@@ -186,7 +186,7 @@ def refuse_replacing(run_dir: Path, resolved: str) -> None:
         head = read_header(path)
     except RunFileError:
         return
-    if head.status in ("ok", "diverged") and head.config != resolved:
+    if head.status in ("ok", "diverged") and not same_experiment(head.config, resolved):
         raise SweepDirError(f"{run_dir}: holds a finished run of another config "
                             f"({config_difference(head.config, resolved)}); not replaced: choose another "
                             "hydra.sweep.dir or hydra.run.dir, or move that run away")

@@ -16,6 +16,7 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
+from dpexp.config.checks import batch_size
 from dpexp.config.components import log_columns
 from dpexp.config.schema import Config
 from dpexp.config.validation import ConfigError
@@ -27,7 +28,8 @@ TABLE_BYTES = 32 * 8  # bytes per (component, heading): the wave tables and thei
 NOISE_CACHE_STEPS = 100_000  # dpexp.core.engine.NOISE_CACHE_STEPS: shorter runs keep all their noise
 BLOCK = 4096  # dpexp.core.engine.BLOCK: steps per compiled call, whose samples a streamed run holds
 STREAM_BYTES = 64 * 2**20  # a single run's log above this is streamed to its file in blocks
-IN_FLIGHT = 4  # dpexp.core.engine.AHEAD: grid runs per thread in flight at once
+IN_FLIGHT = 4  # dpexp.core.batch.AHEAD: grid runs per thread in flight at once
+BATCHES_IN_FLIGHT = 2  # dpexp.core.batch.AHEAD_BATCHES: lockstep batches per thread likewise
 MEMORY_SHARE = 0.8  # of the memory available now that a job may plan to use
 
 
@@ -67,7 +69,10 @@ def estimate(cfg: Config, points: int = 1, threads: int | None = None, streamed:
     held = 2.0 * log  # the engine's log and the named signals cut from it
     if points == 1 and streamed and log > STREAM_BYTES:  # one block's samples (dpexp.core.engine.integrate)
         held = 2.0 * log * min(1.0, (BLOCK // round(cfg.sim.log_dt / cfg.sim.dt) + 2) / rows)
-    in_flight = min(points, IN_FLIGHT * threads + 1)
+    batch = batch_size(cfg.sim.batch)
+    # lone runs, or lockstep batches (sim.batch points each, one more being taken by the caller)
+    lone = IN_FLIGHT * threads + 1
+    in_flight = min(points, lone if batch <= 1 else (BATCHES_IN_FLIGHT * threads + 1) * batch)
     parts = {"sim.duration or sim.log_dt": in_flight * (held + noise),
              "sea.waves.heading_step or sea.waves.n_freq, n_dir": tables}
     key = max(parts, key=parts.get)

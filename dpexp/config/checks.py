@@ -43,6 +43,7 @@ from dpexp.numerics.component import FEEDS, ComponentError, feeds
 MATRICES = ("ship.M", "ship.D")
 GRID_MODES = ("product", "zip")
 CAPABILITY_DRIFT = ("newman", "mean")  # capability.drift: sea.waves.newman true | false in its runs
+MAX_BATCH = 4096  # sim.batch: points of one lockstep batch (each holds its whole run's log)
 TUNE_SAMPLERS = ("auto", "tpe", "nsga2", "random")  # tune.sampler (dpexp.apps.tune_study)
 
 
@@ -179,9 +180,22 @@ def whole_multiple(value: float, dt: float, path: str) -> None:
                           f"{dt:g} s")
 
 
+def batch_size(value: Any) -> int:
+    """The points per lockstep batch of ``sim.batch`` (0: ``off``); ConfigError (one line) unless it is
+    ``off`` or a whole number from 1 to MAX_BATCH."""
+    if value == "off":
+        return 0
+    ok = isinstance(value, int) and not isinstance(value, bool) and 1 <= value <= MAX_BATCH
+    if not ok:
+        raise ConfigError(f"sim.batch: {show(value)} is not allowed; allowed: a whole number of points "
+                          f"from 1 to {MAX_BATCH}, or off")
+    return value
+
+
 def _check_sim(sim: SimConfig) -> None:
     """Durations whole multiples of dt; the initial state and the set-point inside the divergence limits
-    (a run would otherwise end ``diverged`` at its first step)."""
+    (a run would otherwise end ``diverged`` at its first step); the batch size."""
+    batch_size(sim.batch)
     whole_multiple(sim.duration, sim.dt, "sim.duration")
     whole_multiple(sim.log_dt, sim.dt, "sim.log_dt")
     for name in ("eta0", "eta_d"):

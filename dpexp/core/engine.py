@@ -1,4 +1,5 @@
-"""The simulation engine: integrate one problem or many (threads), with the run's noise and scratch.
+"""The simulation engine: integrate one problem, with the run's noise and scratch (many problems on
+threads, in lockstep batches: dpexp.core.batch).
 
 The compiled loop itself is :mod:`dpexp.core.loop` (numba, ``cache=True``); :mod:`dpexp.core.reference` is a
 plain numpy implementation of the same loop that tests compare against.
@@ -6,12 +7,7 @@ plain numpy implementation of the same loop that tests compare against.
 
 from __future__ import annotations
 
-import contextlib
-import os
-import threading
-from collections import deque
-from collections.abc import Callable, Iterable, Iterator, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Callable, Iterator
 from functools import lru_cache
 from typing import NamedTuple
 
@@ -24,7 +20,6 @@ from dpexp.numerics.layout import ACC, HEADING, PHASORS, SCRATCH, WAVE_ROWS, WAV
 
 compile_notice.install()  # one line on stderr when this process compiles the kernels (not when cached)
 
-AHEAD = 4  # runs per thread submitted ahead of the one a caller of integrate_iter waits for
 BLOCK = 4096  # steps per compiled call (a run over NOISE_CACHE_STEPS also draws its noise per block)
 
 
@@ -145,54 +140,3 @@ def integrate(problem, progress: Callable[[int], None] | None = None, sink: Sink
     time = np.arange(rows) * p.log_every * p.dt
     return Trajectory(named(p, time, log[:rows], log_state[:rows]),
                       "ok" if status == STATUS_OK else "diverged", min(done, p.n_steps), acc, x)
-
-
-def integrate_many(problems: Sequence, workers: int | None = None) -> list[Trajectory]:
-    """Integrate independent problems in parallel threads; the results are in the order given
-    (``list(integrate_iter(problems, workers))``)."""
-    return list(integrate_iter(problems, workers))
-
-
-def _yield_to_caller() -> None:
-    """Lower this worker thread's scheduling priority a little (Linux: per-thread nice), so the
-    caller's thread, which writes each finished run's files, runs as soon as it has work and no
-    backlog of writes is left when the integrations end."""
-    with contextlib.suppress(AttributeError, OSError):
-        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 5)
-
-
-def integrate_iter(problems: Iterable, workers: int | None = None) -> Iterator[Trajectory]:
-    """Integrate independent problems in parallel threads, yielding each trajectory in order as soon as
-    it is done, while the threads go on with the next ones (so a caller can write files meanwhile).
-
-    ``run_block`` is compiled with ``nogil=True``, so threads run the compiled loops on all cores in one
-    process; each run draws its own noise from its own seed, so every trajectory is bit-identical to
-    ``integrate(problem)`` whatever the number of workers. At most AHEAD runs per thread are in flight
-    or done but not yet taken, so memory stays bounded for any number of problems.
-
-    Parameters
-    ----------
-    problems : iterable of Problem
-        The runs, e.g. the gain points of one ship and sea (taken lazily).
-    workers : int, optional
-        Number of threads (default: the CPUs this process may use).
-    """
-    if workers is None:
-        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-    workers = max(1, int(workers))
-    if workers == 1:
-        yield from (integrate(p) for p in problems)
-        return
-    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="dpexp-integrate",
-                            initializer=_yield_to_caller) as pool:
-        pending: deque = deque()
-        try:
-            for prob in problems:
-                pending.append(pool.submit(integrate, prob))
-                if len(pending) >= AHEAD * workers:
-                    yield pending.popleft().result()
-            while pending:
-                yield pending.popleft().result()
-        except BaseException:  # Ctrl-C or a failed caller: only the runs already integrating finish
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise

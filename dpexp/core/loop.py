@@ -227,6 +227,32 @@ def run_block(k0, k1, n_steps, log_every, row0, dt, x, z, acc, noise_s, noise_b,
     return STATUS_OK, last
 
 
+@njit(cache=True, nogil=True)
+def run_points(k0, k1, n_steps, log_every, row0, dt, points, noise_s, noise_b, noise_of, active, status, done,
+               max_pos, max_vel):
+    """Advance steps k0..k1-1 of every active point of a lockstep batch (dpexp.core.batch): each one
+    through :func:`run_block`, the single run's own compiled code, so a point's numbers are the single
+    run's bit for bit. A point that diverges is marked inactive (``status``, ``done``: per point) and
+    skipped in the later blocks.
+
+    ``points`` is a typed list of each point's arguments of :func:`run_block` (x, z, acc, log,
+    log_state, work, wstate, wphase, plant, sens, lp, wlog, loads, act, obs, eta_d, band); ``noise_s``,
+    ``noise_b`` (U, steps, 3) are the block's draws of the batch's distinct seeds, ``noise_of`` each
+    point's row in them.
+    """
+    for p in range(len(points)):
+        if not active[p]:
+            continue
+        x, z, acc, log, log_state, work, wstate, wphase, plant, sens, lp, wlog, loads, act, obs, eta_d, \
+            band = points[p]
+        u = noise_of[p]
+        status[p], done[p] = run_block(k0, k1, n_steps, log_every, row0, dt, x, z, acc, noise_s[u],
+                                       noise_b[u], log, log_state, work, wstate, wphase, plant, sens, lp,
+                                       wlog, loads, act, obs, eta_d, band, max_pos, max_vel)
+        if status[p] != STATUS_OK:
+            active[p] = False
+
+
 @njit(cache=True, inline="always")
 def _sense(j, x, v, ws, wz, sc, wv, dh, newman, sp, z, sampled, noise_s, noise_b, sq):
     """The held parts of step j of the block into rows of ``v``: wave motion, the sensor chain's

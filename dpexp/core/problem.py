@@ -10,6 +10,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from dpexp.config.checks import batch_size
 from dpexp.config.schema import Config
 from dpexp.core.parts import (
     Actuator,
@@ -71,6 +72,7 @@ class Problem:
     seed: int
     waves: object | None  # dpexp.physics.wave_field.WaveField, or None
     wave_model: str
+    batch: int = 0  # points per lockstep batch (sim.batch; 0: off): dpexp.core.batch
 
     @property
     def log_size(self) -> int:
@@ -155,4 +157,4 @@ def build_problem(cfg: Config, field=None, wave_model: str = "none", memory=None
                             sensor.component), x0,
                    np.array(sim.eta_d) * deg, np.array(sim.settle_band) * deg,
                    sim.dt, n_steps, int(round(sim.log_dt / sim.dt)), sim.max_position, sim.max_velocity,
-                   sim.seed, field, wave_model)
+                   sim.seed, field, wave_model, batch_size(sim.batch))

@@ -144,6 +144,27 @@ def config_text(cfg: DictConfig | dict) -> str:
     return yaml.dump(data, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper), sort_keys=False)
 
 
+# How a run is executed, not what it computes: two configs that differ only here make the same run.
+EXECUTION_KEYS = (("sim", "batch"), ("sim", "progress"))
+
+
+def same_experiment(stored: str, resolved: str) -> bool:
+    """True if two resolved config texts (:func:`config_text`) describe one experiment: equal, or equal
+    once the EXECUTION_KEYS are set aside (a run made with another ``sim.batch`` is the same run, bit
+    for bit; so is one made before that key existed)."""
+    if stored == resolved:
+        return True
+    try:
+        a, b = (yaml.safe_load(text) or {} for text in (stored, resolved))
+    except yaml.YAMLError:
+        return False
+    for data in (a, b):
+        for group, key in EXECUTION_KEYS:
+            if isinstance(data, dict) and isinstance(data.get(group), dict):
+                data[group].pop(key, None)
+    return a == b
+
+
 class RunFileError(ValueError):
     """A run file that cannot be read: missing, truncated, not HDF5, or not a dpexp run file.
 

@@ -1,6 +1,6 @@
 """The report's runs through the batched grid path: their loops compiled first in parallel processes
 (dpexp.apps.precompile.warm), then parallel threads of ``dpexp.apps.batch.run_many``
-(dpexp.core.engine.integrate_iter), each run's run.h5 and metrics.json written atomically while the
+(dpexp.core.batch.integrate_iter), each run's run.h5 and metrics.json written atomically while the
 threads integrate the next ones, each run directory locked while its run is made."""
 
 from __future__ import annotations

@@ -98,7 +98,7 @@ class Job:
         """The run file exists, can be read, was made from this config and from input files with the
         content they have now (dpexp.apps.reuse.inputs_unchanged); an unreadable one is said in one line."""
         from dpexp.apps.reuse import inputs_unchanged
-        from dpexp.io.store import RunFileError, read_header
+        from dpexp.io.store import RunFileError, read_header, same_experiment
 
         if not self.path.is_file():
             return False
@@ -107,7 +107,7 @@ class Job:
         except RunFileError as err:
             print(f"dpexp report: {err}; running it again", file=sys.stderr)
             return False
-        return head.config == self.resolved and inputs_unchanged(head.inputs, self.resolved)
+        return same_experiment(head.config, self.resolved) and inputs_unchanged(head.inputs, self.resolved)
 
 
 def plan(out: Path, duration: float, seeds: int, cases: tuple[Case, ...] = CASES,
