@@ -126,19 +126,22 @@ def integrate_unit(unit: Sequence) -> list[Trajectory]:
 def batches(problems: Iterable, workers: int = 1) -> Iterator[list]:
     """The problems, in order, cut into units: runs of consecutive problems of one :func:`batch_key`
     and one ``batch`` size, each of at most that many (``batch`` 0: a unit each). The last unit of
-    such a run, cut short by a change of structure or the end, is split into up to ``workers``
-    about equal units, so a small grid still keeps every thread busy."""
+    such a run (cut by a change of structure or by the end) is split into up to ``workers`` about
+    equal units, so a small grid still keeps every thread busy; a full unit is therefore handed on
+    only once the next problem shows that it is not the last."""
     unit: list = []
+    full: list = []
     for prob in problems:
-        size = getattr(prob, "batch", 0)
-        if unit and (batch_key(prob) != batch_key(unit[0]) or size != unit[0].batch):
+        if full:
+            yield full
+            full = []
+        if unit and (batch_key(prob) != batch_key(unit[0]) or prob.batch != unit[0].batch):
             yield from _split(unit, workers)
             unit = []
         unit.append(prob)
-        if len(unit) >= max(size, 1):
-            yield unit
-            unit = []
-    yield from _split(unit, workers)
+        if len(unit) >= max(prob.batch, 1):
+            full, unit = unit, []
+    yield from _split(full or unit, workers)
 
 
 def _split(unit: list, workers: int) -> Iterator[list]:
