@@ -12,6 +12,7 @@ import pytest
 
 from dpexp.apps.api import compose
 from dpexp.apps.runner import prepare
+from dpexp.config.checks import batch_size
 from dpexp.config.validation import validate
 from dpexp.core import batch, engine
 from tests.conftest import assert_one_line_error
@@ -156,14 +157,23 @@ def test_mixed_structures_are_refused_by_integrate_batch():
         batch.integrate_batch(probs)
 
 
-@pytest.mark.parametrize("value", ["0", "4097", "-3", "2.5", "true", "fast", "[4]"])
+@pytest.mark.parametrize("value", ["0", "4097", "-3", "2.5", "true", "fast", "[4]", "AUTO"])
 def test_bad_batch_sizes_are_one_line_errors(value):
-    pattern = r"^sim\.batch: .* is not allowed; allowed: a whole number of points from 1 to 4096, or off"
+    pattern = r"^sim\.batch: .* is not allowed; allowed: auto, off, or a whole number of points from 1 to 40"
     assert_one_line_error([f"sim.batch={value}"], pattern)
 
 
 def test_batch_size_of_the_config():
-    assert prepare(validate(compose(["sim.duration=10"])))[1].batch == 16
+    """auto: 16 points, fewer where their logs would pass 32 MiB (a 1000 s run of the proposed law logs
+    about 1.6 MB; 20,000 s about 33 MB, so each runs alone), the budget counting the same."""
+    from dpexp.config import budget
+
+    for duration, points in ((10, 16), (1000, 16), (4000, 5), (20000, 1)):
+        cfg = validate(compose([f"sim.duration={duration}"]))
+        prob = prepare(cfg)[1]
+        assert prob.batch == points == batch_size("auto", budget.log_bytes(cfg)[1]), duration
+        columns = prob.log_size + prob.law.x0.size + 1
+        assert budget.log_bytes(cfg)[1] == 8.0 * (prob.n_steps // prob.log_every + 1) * columns
     assert prepare(validate(compose(["sim.duration=10", "sim.batch=off"])))[1].batch == 0
     assert prepare(validate(compose(["sim.duration=10", "sim.batch=64"])))[1].batch == 64
 
@@ -196,7 +206,8 @@ def test_same_experiment_sets_aside_only_the_execution_keys():
 
     assert same_experiment(text(), text("sim.batch=off"))
     assert same_experiment(text("sim.progress=off"), text("sim.batch=3"))
-    assert same_experiment(text().replace("  batch: 16\n", ""), text())  # a run made before the key
+    assert "  batch: auto\n" in text()
+    assert same_experiment(text().replace("  batch: auto\n", ""), text())  # a run made before the key
     assert not same_experiment(text(), text("sim.seed=1"))
     assert not same_experiment(text(), text("sim.batch=off", "sim.seed=1"))
     assert not same_experiment(text(), "{not yaml")

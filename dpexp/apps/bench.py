@@ -10,9 +10,9 @@ notch), the proposed law, dt = 0.05 s, log_dt = 0.5 s.
   the PID on the observer (the industrial loop), and each one's ratio to the paper's loop.
 * reference: the numpy per-step loop (dpexp.core.reference) on 100 s, scaled linearly to 1000 s, and the
   ratio to the compiled 1000 s run.
-* grid: 16, 64 and 256 gain points (controller.K2_scale from 0.5 to 2) of 1000 s through
-  the grid path of ``dpexp run grid=...`` (dpexp.apps.batch.run_many: batch.integrate_iter in threads,
-  run.h5 and metrics.json written into a temporary directory; runs per second, files included).
+* grid: 16, 64, 256 and 1024 gain points of 1000 s through the grid path of ``dpexp run grid=...``,
+  in lockstep batches (sim.batch's default) and one point at a time (sim.batch=off), with and without
+  files, each in a fresh process (its peak memory): :mod:`dpexp.apps.bench_grid`.
 * hydra: ``dpexp run -m`` of 8 short jobs against 1 job (subprocesses): the marginal cost per job, beside
   the same multirun of a no-op Hydra app on dpexp's config (Hydra's own per-job cost).
 * compile: the first run in a fresh process with an empty NUMBA_CACHE_DIR, then with that cache.
@@ -31,8 +31,7 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
+from dpexp.apps.bench_grid import bench_grid
 from dpexp.apps.bench_table import cpu_model, table
 from dpexp.io.atomic import atomic_write
 
@@ -110,52 +109,6 @@ def bench_reference(compiled_1000: float) -> dict:
     wall = _median(lambda: integrate_reference(cfg, field), 2)
     return {"duration_s": 100, "wall_s": wall, "scaled_1000_s": 10 * wall,
             "sim_s_per_wall_s": 100 / wall, "ratio": 10 * wall / compiled_1000}
-
-
-def run_grid(n: int, duration: float, root: Path | None, workers: int | None = None) -> float:
-    """n K2_scale points of one ship and sea through the grid path of ``dpexp run grid=...``
-    (dpexp.apps.batch.run_many: validate, prepare, batch.integrate_iter in threads, finish, write run.h5
-    and metrics.json while the threads go on) when ``root`` is given; without ``root`` the same minus
-    the files. Returns the wall time from the job's composed config on (Hydra composes it once per
-    job, before the task starts: that cost is in the hydra figures)."""
-    from omegaconf import OmegaConf
-
-    from dpexp.apps.api import compose
-    from dpexp.apps.batch import run_many
-    from dpexp.apps.runner import finish, prepare
-    from dpexp.config.validation import validate
-    from dpexp.core import batch
-
-    base = OmegaConf.to_container(compose([*BASE, f"sim.duration={duration}"]), resolve=True)
-    t = time.perf_counter()
-    points = []
-    for i, scale in enumerate(np.linspace(0.5, 2.0, n)):
-        cfg = {**base, "controller": {**base["controller"], "K2_scale": float(scale)}}
-        points.append((cfg, (root or Path()) / str(i), [f"controller.K2_scale={scale}"], None))
-    if root is not None:
-        for _ in run_many(points, workers):
-            pass
-    else:
-        prepared = [prepare(validate(cfg)) for cfg, _, _, _ in points]
-        trajs = batch.integrate_iter((prob for _, prob in prepared), workers)
-        for (eff, prob), traj in zip(prepared, trajs, strict=True):
-            finish(eff, prob, traj)
-    return time.perf_counter() - t
-
-
-def bench_grid() -> dict:
-    out = {}
-    with tempfile.TemporaryDirectory(prefix="dpexp-bench-") as tmp:
-        run_grid(4, 1000, Path(tmp) / "warm")
-        for n, repeats in ((16, 3), (64, 2), (256, 1)):
-            wall = _median(lambda n=n: run_grid(n, 1000, Path(tempfile.mkdtemp(dir=tmp))), repeats)
-            out[str(n)] = {"wall_s": wall, "runs_per_s": n / wall, "repeats": repeats}
-        one = _median(lambda: run_grid(16, 1000, Path(tempfile.mkdtemp(dir=tmp)), workers=1), 1)
-        out["16_one_thread"] = {"wall_s": one, "runs_per_s": 16 / one, "repeats": 1}
-        for n in (64,):
-            bare = _median(lambda n=n: run_grid(n, 1000, None), 3)
-            out[f"{n}_no_files"] = {"wall_s": bare, "runs_per_s": n / bare, "repeats": 3}
-    return out
 
 
 def _wall(cmd: list[str]) -> float:

@@ -22,10 +22,7 @@ def table(r: dict) -> str:
     lines.append(_row("numpy reference, 1000 s", f"{ref['scaled_1000_s']:.1f} s",
                       f"100 s run x 10 ({ref['sim_s_per_wall_s']:.0f} sim s/s); compiled is "
                       f"{ref['ratio']:,.0f}x faster"))
-    for n, v in g.items():
-        files = "no files written" if "no_files" in n else "run.h5 files included"
-        lines.append(_row(f"grid {n} x 1000 s", f"{v['wall_s']:.2f} s",
-                          f"{v['runs_per_s']:.1f} runs per s ({files})"))
+    lines.extend(_grid_rows(g))
     lines.append(_row("hydra multirun, per job", f"{h['per_job_s']:.3f} s",
                       f"(8 jobs - 1 job)/7; Hydra's own (no-op app, same config) "
                       f"{h['hydra_own_per_job_s']:.3f} s"))
@@ -39,6 +36,24 @@ def table(r: dict) -> str:
     lines.append(_row("peak RSS 1000 s / 20,000 s", rss,
                       "whole process (Python, numpy, numba, Hydra included)"))
     return "\n".join(lines)
+
+
+def _grid_rows(g: dict) -> list[str]:
+    """Per grid row: lockstep batches beside one point at a time (runs/s, peak memory), the speed-up."""
+    out = []
+    for key, v in g.items():
+        n, kind = key.split("_", 1)
+        what = {"files": "run.h5 files", "no_files": "no files"}.get(kind, "one batch, no files")
+        lock = v["lockstep"]
+        if "single" not in v:
+            out.append(_row(f"grid {n} x 1000 s, {what}", f"{lock['runs_per_s']:.1f} runs/s",
+                            f"lockstep, sim.batch={n}: peak {lock['peak_MiB']:.0f} MiB"))
+            continue
+        one = v["single"]
+        out.append(_row(f"grid {n} x 1000 s, {what}", f"{lock['runs_per_s']:.1f} runs/s",
+                        f"lockstep (peak {lock['peak_MiB']:.0f} MiB) | single {one['runs_per_s']:.1f} runs/s "
+                        f"(peak {one['peak_MiB']:.0f} MiB) | x{v['speedup']:.2f}"))
+    return out
 
 
 def cpu_model() -> str:

@@ -69,7 +69,7 @@ def estimate(cfg: Config, points: int = 1, threads: int | None = None, streamed:
     held = 2.0 * log  # the engine's log and the named signals cut from it
     if points == 1 and streamed and log > STREAM_BYTES:  # one block's samples (dpexp.core.engine.integrate)
         held = 2.0 * log * min(1.0, (BLOCK // round(cfg.sim.log_dt / cfg.sim.dt) + 2) / rows)
-    batch = batch_size(cfg.sim.batch)
+    batch = batch_size(cfg.sim.batch, log)
     # lone runs, or lockstep batches (sim.batch points each, one more being taken by the caller)
     lone = IN_FLIGHT * threads + 1
     in_flight = min(points, lone if batch <= 1 else (BATCHES_IN_FLIGHT * threads + 1) * batch)

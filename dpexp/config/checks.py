@@ -44,6 +44,8 @@ MATRICES = ("ship.M", "ship.D")
 GRID_MODES = ("product", "zip")
 CAPABILITY_DRIFT = ("newman", "mean")  # capability.drift: sea.waves.newman true | false in its runs
 MAX_BATCH = 4096  # sim.batch: points of one lockstep batch (each holds its whole run's log)
+AUTO_BATCH = 16  # sim.batch=auto: points per batch ...
+AUTO_BATCH_BYTES = 32 * 2**20  # ... while their logs stay under this (dpexp.core.batch holds them all)
 TUNE_SAMPLERS = ("auto", "tpe", "nsga2", "random")  # tune.sampler (dpexp.apps.tune_study)
 
 
@@ -180,15 +182,19 @@ def whole_multiple(value: float, dt: float, path: str) -> None:
                           f"{dt:g} s")
 
 
-def batch_size(value: Any) -> int:
-    """The points per lockstep batch of ``sim.batch`` (0: ``off``); ConfigError (one line) unless it is
+def batch_size(value: Any, log_bytes: float = 0.0) -> int:
+    """The points per lockstep batch of ``sim.batch`` for runs of ``log_bytes`` of log each (0:
+    ``off``): ``auto`` is AUTO_BATCH points, fewer where their logs would pass AUTO_BATCH_BYTES (one
+    point, i.e. off, for runs of that much log or more); ConfigError (one line) unless it is ``auto``,
     ``off`` or a whole number from 1 to MAX_BATCH."""
     if value == "off":
         return 0
+    if value == "auto":
+        return min(AUTO_BATCH, max(1, int(AUTO_BATCH_BYTES // max(log_bytes, 1.0))))
     ok = isinstance(value, int) and not isinstance(value, bool) and 1 <= value <= MAX_BATCH
     if not ok:
-        raise ConfigError(f"sim.batch: {show(value)} is not allowed; allowed: a whole number of points "
-                          f"from 1 to {MAX_BATCH}, or off")
+        raise ConfigError(f"sim.batch: {show(value)} is not allowed; allowed: auto, off, or a whole number "
+                          f"of points from 1 to {MAX_BATCH}")
     return value
 
 

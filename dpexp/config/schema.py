@@ -130,7 +130,7 @@ class SimConfig:
     max_position: float = 1.0e4
     max_velocity: float = 50.0
     progress: str = "auto"
-    batch: Any = 16  # points per lockstep batch (dpexp.core.batch), or "off"
+    batch: Any = "auto"  # points per lockstep batch (dpexp.core.batch): auto | off | a number
 
 
 @dataclass

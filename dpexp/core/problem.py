@@ -152,9 +152,12 @@ def build_problem(cfg: Config, field=None, wave_model: str = "none", memory=None
     obs.index[OBSERVER_INDEX.offset("log")] = LOG.offset("observer", **log_tails(law, loads, act, obs))
     sensor = sensor_problem(cfg)
     n_steps = int(round(sim.duration / sim.dt))
+    log_every = int(round(sim.log_dt / sim.dt))
+    columns = LOG.size(**log_tails(law, loads, act, obs)) + law.x0.size + 1  # dpexp.config.budget.log_bytes
+    log_bytes = 8.0 * (n_steps // log_every + 1) * columns
     return Problem(_plant(cfg, field, builtin), sensor, law, builtin, loads, act, obs,
                    loop_for(law.component, loads.components, act.component, obs.component,
                             sensor.component), x0,
                    np.array(sim.eta_d) * deg, np.array(sim.settle_band) * deg,
-                   sim.dt, n_steps, int(round(sim.log_dt / sim.dt)), sim.max_position, sim.max_velocity,
-                   sim.seed, field, wave_model, batch_size(sim.batch))
+                   sim.dt, n_steps, log_every, sim.max_position, sim.max_velocity,
+                   sim.seed, field, wave_model, batch_size(sim.batch, log_bytes))

@@ -10,4 +10,5 @@ settle_band: [3.0, 3.0, 1.0]   # m, m, deg: the settling band of Table 1 (Hu et 
 max_position: 10000.0    # m: |x| or |y| beyond this is a divergence
 max_velocity: 50.0       # m/s (and rad/s for r): beyond this is a divergence
 progress: auto           # auto | on | off: a progress bar for runs that take more than a few seconds
-batch: 16               # points integrated together in one lockstep batch (grids, Monte Carlo, capability, tune), or off
+batch: auto              # points integrated together in one lockstep batch (grids, Monte Carlo, capability,
+                         # tune): auto (16, fewer for long runs) | off | a number
