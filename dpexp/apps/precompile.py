@@ -59,12 +59,16 @@ def distinct_loops(configs: Iterable[dict]) -> list[dict]:
 
 
 def cached(loop) -> bool:
-    """True if ``loop``'s run_block is compiled in this process or in numba's on-disk cache for its
-    current sources (an index with entries under the stamp dpexp.numerics.jitcache gives it)."""
-    block = loop.run_block
-    if block.signatures:
+    """True if ``loop``'s run_block and run_points (the lockstep batches', dpexp.core.batch) are each
+    compiled in this process or in numba's on-disk cache for their current sources (an index with
+    entries under the stamp dpexp.numerics.jitcache gives it)."""
+    return all(_compiled(kernel) for kernel in (loop.run_block, loop.run_points))
+
+
+def _compiled(kernel) -> bool:
+    if kernel.signatures:
         return True
-    cache_file = getattr(getattr(block, "_cache", None), "_cache_file", None)
+    cache_file = getattr(getattr(kernel, "_cache", None), "_cache_file", None)
     try:
         return cache_file is not None and bool(cache_file._load_index())
     except Exception:  # noqa: BLE001 - a cache numba cannot read is a miss
@@ -79,9 +83,14 @@ def _quiet() -> None:
 
 
 def _compile(cfg: dict) -> str:
-    """Worker: one short run of ``cfg`` (compiles its loop into numba's cache, or loads it)."""
+    """Worker: one short run of ``cfg`` alone and a lockstep batch of two (compiles its loop's run_block
+    and run_points into numba's cache, or loads them)."""
     from dpexp.apps.api import simulate
+    from dpexp.apps.runner import prepare
+    from dpexp.config.validation import validate
+    from dpexp.core.batch import integrate_batch
 
+    integrate_batch([prepare(validate(cfg))[1]] * 2)
     return simulate(cfg).status
 
 
