@@ -237,7 +237,9 @@ def interrupt(args: list[str], ready, cwd: Path):
     assert proc.poll() is None, proc.communicate()  # still running when interrupted
     os.killpg(proc.pid, signal.SIGINT)
     out, err = proc.communicate(timeout=120)
-    return _shell_code(proc.returncode), err
+    notice = "dpexp: compiling the simulation kernels"  # said once where the cache is cold (numba)
+    return _shell_code(proc.returncode), "".join(ln for ln in err.splitlines(keepends=True)
+                                                  if not ln.startswith(notice))
 
 
 def _shell_code(returncode: int) -> int:

@@ -15,7 +15,7 @@ def _plain(overrides: list[str]) -> dict:
 
 
 def test_one_short_run_per_distinct_loop_and_numbers_never_make_another(monkeypatch):
-    monkeypatch.setattr(precompile, "cached", lambda loop: False)
+    monkeypatch.setattr(precompile, "cached", lambda loop, batched=False: False)
     configs = [_plain(o) for o in ([], ["controller.K1_scale=2"], ["sim.seed=3", "sim.duration=50"],
                                    ["controller=baseline"], ["controller=baseline", "ship=semisub"],
                                    ["controller=pid", "observer=passive"])]
@@ -24,6 +24,9 @@ def test_one_short_run_per_distinct_loop_and_numbers_never_make_another(monkeypa
     every = {prepare(validate(c))[1].loop.__name__ for c in configs}
     assert len(loops) == len(names) == len(every) == 2  # the NN laws' loop; the PID on the observer's
     assert all(c["sim"]["duration"] == precompile.WARM_STEPS * c["sim"]["dt"] for c in loops)
+    assert all(c["sim"]["batch"] == 2 for c in loops)  # batched as the real runs: run_points too
+    long_runs = precompile.distinct_loops([_plain(["sim.duration=40000"])])
+    assert long_runs[0]["sim"]["batch"] == "off"  # their logs pass 32 MiB: each runs alone
     assert precompile.warm(configs[:3], workers=4) == 0  # one loop: the batch compiles it itself
 
 
@@ -31,4 +34,8 @@ def test_a_loop_compiled_in_this_process_is_not_warmed_again():
     cfg = _plain(["controller=baseline", "sim.duration=1"])
     simulate(compose(["controller=baseline", "sim.duration=1"]))
     assert precompile.cached(prepare(validate(cfg))[1].loop)
+    from dpexp.core.batch import integrate_batch
+
+    integrate_batch([prepare(validate(cfg))[1]] * 2)
+    assert precompile.cached(prepare(validate(cfg))[1].loop, batched=True)
     assert precompile.distinct_loops([cfg]) == []

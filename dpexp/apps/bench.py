@@ -31,11 +31,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from dpexp.apps.bench_grid import bench_grid
+from dpexp.apps.bench_grid import BASE, bench_grid
 from dpexp.apps.bench_table import cpu_model, table
 from dpexp.io.atomic import atomic_write
 
-BASE = ["ship=supply", "sea=state3", "sensors=paper", "controller=proposed", "sim.dt=0.05", "sim.log_dt=0.5"]
 OUT = Path("runs") / "bench" / "bench.json"
 
 

@@ -2,7 +2,7 @@
 path, side by side in one sitting.
 
 Each row is 16, 64, 256 or 1024 gain points (controller.K2_scale from 0.5 to 2) of 1000 s of the paper's
-full Example-1 set-up (dpexp.apps.bench.BASE) through the grid path of ``dpexp run grid=...``
+full Example-1 set-up (BASE) through the grid path of ``dpexp run grid=...``
 (dpexp.apps.batch.run_many: validate, prepare, dpexp.core.batch.integrate_iter on every core, finish,
 run.h5 and metrics.json written while the threads go on), or the same minus the files. ``lockstep`` is
 sim.batch's default (batches of 16 points), ``single`` is sim.batch=off (each point alone, the grid path
@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+# The benchmark's set-up (dpexp.apps.bench): the paper's Example 1 at the MSS step and its logging.
+BASE = ["ship=supply", "sea=state3", "sensors=paper", "controller=proposed", "sim.dt=0.05", "sim.log_dt=0.5"]
 SIZES = ((16, 3), (64, 3), (256, 1), (1024, 1))  # points, repeats (median)
 PATHS = {"lockstep": None, "single": "off"}  # sim.batch of each path (None: the config's default)
 DURATION = 1000.0  # s per point
@@ -40,7 +42,6 @@ def run_grid(n: int, duration: float, root: Path | None, workers: int | None = N
 
     from dpexp.apps.api import compose
     from dpexp.apps.batch import run_many
-    from dpexp.apps.bench import BASE
     from dpexp.apps.runner import finish, prepare
     from dpexp.config.validation import validate
     from dpexp.core.batch import integrate_iter

@@ -52,17 +52,19 @@ def distinct_loops(configs: Iterable[dict]) -> list[dict]:
             _, prob = prepare(validate(cfg))
         except Exception:  # noqa: BLE001 - a bad config is the batch's to report, not the warm-up's
             continue
-        if not cached(prob.loop):
-            sim = {**cfg["sim"], "duration": WARM_STEPS * cfg["sim"]["dt"], "log_dt": cfg["sim"]["dt"]}
+        if not cached(prob.loop, prob.batch > 1):
+            sim = {**cfg["sim"], "duration": WARM_STEPS * cfg["sim"]["dt"], "log_dt": cfg["sim"]["dt"],
+                   "batch": 2 if prob.batch > 1 else "off"}  # batched as the real runs will be
             loops.setdefault(prob.loop.__name__, {**cfg, "sim": sim})
     return list(loops.values())
 
 
-def cached(loop) -> bool:
-    """True if ``loop``'s run_block and run_points (the lockstep batches', dpexp.core.batch) are each
-    compiled in this process or in numba's on-disk cache for their current sources (an index with
-    entries under the stamp dpexp.numerics.jitcache gives it)."""
-    return all(_compiled(kernel) for kernel in (loop.run_block, loop.run_points))
+def cached(loop, batched: bool = False) -> bool:
+    """True if ``loop``'s run_block, and with ``batched`` its run_points (the lockstep batches',
+    dpexp.core.batch), are compiled in this process or in numba's on-disk cache for their current
+    sources (an index with entries under the stamp dpexp.numerics.jitcache gives it)."""
+    kernels = (loop.run_block, loop.run_points) if batched else (loop.run_block,)
+    return all(_compiled(kernel) for kernel in kernels)
 
 
 def _compiled(kernel) -> bool:
@@ -83,14 +85,16 @@ def _quiet() -> None:
 
 
 def _compile(cfg: dict) -> str:
-    """Worker: one short run of ``cfg`` alone and a lockstep batch of two (compiles its loop's run_block
-    and run_points into numba's cache, or loads them)."""
+    """Worker: one short run of ``cfg`` alone and, where its runs are batched, a lockstep batch of two
+    (compiles its loop's run_block and run_points into numba's cache, or loads them)."""
     from dpexp.apps.api import simulate
     from dpexp.apps.runner import prepare
     from dpexp.config.validation import validate
     from dpexp.core.batch import integrate_batch
 
-    integrate_batch([prepare(validate(cfg))[1]] * 2)
+    prob = prepare(validate(cfg))[1]
+    if prob.batch > 1:
+        integrate_batch([prob, prob])
     return simulate(cfg).status
 
 
