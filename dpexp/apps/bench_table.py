@@ -43,11 +43,11 @@ def _grid_rows(g: dict) -> list[str]:
     out = []
     for key, v in g.items():
         n, kind = key.split("_", 1)
-        what = {"files": "run.h5 files", "no_files": "no files"}.get(kind, "one batch, no files")
+        what = {"files": "run.h5 files", "no_files": "no files"}.get(kind, "one batch")
         lock = v["lockstep"]
         if "single" not in v:
             out.append(_row(f"grid {n} x 1000 s, {what}", f"{lock['runs_per_s']:.1f} runs/s",
-                            f"lockstep, sim.batch={n}: peak {lock['peak_MiB']:.0f} MiB"))
+                            f"lockstep, sim.batch={n}, no files: peak {lock['peak_MiB']:.0f} MiB"))
             continue
         one = v["single"]
         out.append(_row(f"grid {n} x 1000 s, {what}", f"{lock['runs_per_s']:.1f} runs/s",
