@@ -31,7 +31,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from numba.typed import List
 
-from dpexp.core.engine import BLOCK, Trajectory, integrate, noise_streams, workspace
+from dpexp.core.engine import BLOCK, Trajectory, component_arguments, integrate, noise_streams, workspace
 from dpexp.core.loop import STATUS_OK
 from dpexp.core.signals import named
 from dpexp.numerics.layout import ACC
@@ -51,12 +51,10 @@ def _arguments(p, n_log: int) -> tuple:
     """One point's arguments of ``run_block`` (in the order ``run_points`` unpacks them), with its own
     state, workspaces and whole-run logs."""
     work, wstate, wphase = workspace(p)
+    sens, loads, act, obs = component_arguments(p)
     return (p.x0.copy(), p.sensor.z0.copy(), ACC.zeros(), np.full((n_log, p.log_size), np.nan),
-            np.full((n_log, p.law.x0.shape[0]), np.nan), work, wstate, wphase, p.plant,
-            (p.sensor.params, not p.sensor.continuous), p.law.params, p.law.wlog,
-            (p.loads.params, p.loads.index, p.loads.wlog),
-            (p.actuator.params, p.actuator.wlog, np.array([p.actuator.x0.size], dtype=np.int64)),
-            (p.observer.params, p.observer.index, p.observer.wlog), p.eta_d, p.band)
+            np.full((n_log, p.law.x0.shape[0]), np.nan), work, wstate, wphase, p.plant, sens, p.law.params,
+            p.law.wlog, loads, act, obs, p.eta_d, p.band)
 
 
 def _draws(streams: list, n: int) -> tuple[np.ndarray, np.ndarray]:

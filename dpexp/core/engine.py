@@ -91,6 +91,14 @@ def workspace(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.zeros((WORK.size(), width)), np.zeros((WAVE_ROWS.size(), k)), np.zeros((PHASORS.size(), k))
 
 
+def component_arguments(p) -> tuple[tuple, tuple, tuple, tuple]:
+    """The arguments ``sens``, ``loads``, ``act``, ``obs`` of ``run_block`` for the problem ``p`` (see its
+    docstring in dpexp.core.loop)."""
+    return ((p.sensor.params, not p.sensor.continuous), (p.loads.params, p.loads.index, p.loads.wlog),
+            (p.actuator.params, p.actuator.wlog, np.array([p.actuator.x0.size], dtype=np.int64)),
+            (p.observer.params, p.observer.index, p.observer.wlog))
+
+
 Sink = Callable[[dict], None]  # the named signals of a block's samples
 
 
@@ -114,12 +122,9 @@ def integrate(problem, progress: Callable[[int], None] | None = None, sink: Sink
     log = np.full((rows_held, p.log_size), np.nan)
     log_state = np.full((rows_held, law.x0.shape[0]), np.nan)
     x, z, acc = p.x0.copy(), p.sensor.z0.copy(), ACC.zeros()
-    sens = (p.sensor.params, not p.sensor.continuous)
+    sens, loads, act, obs = component_arguments(p)
     work, wstate, wphase = workspace(p)
     run_block = p.loop.run_block
-    loads = (p.loads.params, p.loads.index, p.loads.wlog)
-    act = (p.actuator.params, p.actuator.wlog, np.array([p.actuator.x0.size], dtype=np.int64))
-    obs = (p.observer.params, p.observer.index, p.observer.wlog)
     status, done, row0 = STATUS_OK, 0, 0
     for k0, (noise_s, noise_b) in zip(range(0, p.n_steps, BLOCK), noise_blocks(p.seed, p.n_steps),
                                       strict=True):
