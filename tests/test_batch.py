@@ -198,6 +198,21 @@ def test_a_grid_made_without_batches_is_resumed_with_them(tmp_path):
     assert again_table.drop(columns="sim.batch").equals(table.drop(columns="sim.batch"))
 
 
+def test_a_multirun_resumes_whatever_its_batch_and_progress_settings(tmp_path):
+    """Neither a sweep's directory name nor its check of the jobs already there counts sim.batch or
+    sim.progress: the rerun of a sweep with other settings resumes it."""
+    from dpexp.apps.sweepdir import fixed_tag
+    from tests.test_sweep import SHORT as SWEEP_SHORT
+    from tests.test_sweep import dpexp
+
+    assert fixed_tag(["sim.batch=off", "sim.progress=on", "controller=baseline"]) == "@controller=baseline"
+    args = ["run", "-m", *SWEEP_SHORT, "sim.seed=0,1", f"hydra.sweep.dir={tmp_path / 's'}"]
+    first = dpexp(*args, "sim.batch=off", "sim.progress=off")
+    assert first.returncode == 0, first.stderr
+    again = dpexp(*args)
+    assert again.returncode == 0 and again.stdout.count("(reused)") == 2, again.stderr
+
+
 def test_same_experiment_sets_aside_only_the_execution_keys():
     from dpexp.io.store import config_text, same_experiment
 

@@ -25,7 +25,8 @@ from pathlib import Path
 from dpexp.apps.manifest import MANIFEST, _old_jobs
 from dpexp.io.atomic import atomic_write
 
-_IGNORED = ("hydra", "sweep", "paths.runs", "sim.progress")  # keys that do not change what is computed
+EXECUTION = ("sim.progress", "sim.batch")  # how runs are made, not what they compute (store.EXECUTION_KEYS)
+_IGNORED = ("hydra", "sweep", "paths.runs", *EXECUTION)  # keys that do not change what is computed
 
 
 class SweepDirError(ValueError):
@@ -71,10 +72,11 @@ def sweep_dir(overrides: list[str], fixed: list[str]) -> tuple[Path, bool]:
 
 def _columns(overrides: list[str]) -> dict[str, str]:
     """A job's overrides as key -> value, without Hydra's own keys (a run's task overrides never hold
-    them; ``hydra.sweep.dir`` or a launcher does not change what a job computes)."""
+    them; ``hydra.sweep.dir`` or a launcher does not change what a job computes) and the EXECUTION keys."""
     from dpexp.apps.sweep import override_columns
 
-    return {k: v for k, v in override_columns(overrides).items() if not k.startswith("hydra")}
+    return {k: v for k, v in override_columns(overrides).items()
+            if not k.startswith("hydra") and k not in EXECUTION}
 
 
 def _finished_overrides(run_dir: Path) -> dict | None:
