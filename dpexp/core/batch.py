@@ -12,7 +12,9 @@ Why block by block and not step by step: one step of the full physics is through
 over its components is already SIMD over components), and a point's workspace (about 30 kB with
 waves) stays in the core's cache for a whole block, which interleaving the steps of many points would
 evict. What the batch saves is the Python between blocks and between points (one call per block for
-the whole batch, the noise of the batch's distinct seeds drawn once per block).
+the whole batch, the noise of the batch's distinct seeds drawn once per block): beside a point's
+compiled step and its files that measures as nothing beyond the noise on 2 cores (README,
+Performance).
 
 ``sim.batch`` sets the points per batch (``off``: every point alone, dpexp.core.engine.integrate).
 :func:`integrate_iter` runs the batches of any number of problems on threads (the compiled loop
