@@ -23,10 +23,10 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from dpexp.apps.manifest import MANIFEST, _old_jobs
+from dpexp.config.schema import EXECUTION_KEYS
 from dpexp.io.atomic import atomic_write
 
-EXECUTION = ("sim.progress", "sim.batch")  # how runs are made, not what they compute (store.EXECUTION_KEYS)
-_IGNORED = ("hydra", "sweep", "paths.runs", *EXECUTION)  # keys that do not change what is computed
+_IGNORED = ("hydra", "sweep", "paths.runs", *EXECUTION_KEYS)  # keys that do not change what is computed
 
 
 class SweepDirError(ValueError):
@@ -72,11 +72,11 @@ def sweep_dir(overrides: list[str], fixed: list[str]) -> tuple[Path, bool]:
 
 def _columns(overrides: list[str]) -> dict[str, str]:
     """A job's overrides as key -> value, without Hydra's own keys (a run's task overrides never hold
-    them; ``hydra.sweep.dir`` or a launcher does not change what a job computes) and the EXECUTION keys."""
+    them; ``hydra.sweep.dir`` or a launcher does not change what a job computes) and the EXECUTION_KEYS."""
     from dpexp.apps.sweep import override_columns
 
     return {k: v for k, v in override_columns(overrides).items()
-            if not k.startswith("hydra") and k not in EXECUTION}
+            if not k.startswith("hydra") and k not in EXECUTION_KEYS}
 
 
 def _finished_overrides(run_dir: Path) -> dict | None:

@@ -240,6 +240,9 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "sea.waves.rao_method": ("complex", "mss"),
     "sea.waves.drift_method": ("interp", "mss_floor"),
 }
+# How runs are made, not what they compute: configs that differ only in these make the same runs
+# (dpexp.io.store.same_experiment, the sweep directory's name and job check: dpexp.apps.sweepdir).
+EXECUTION_KEYS = ("sim.batch", "sim.progress")
 OPTIONAL_GROUPS: dict[str, type] = {"grid": GridConfig, "capability": CapabilityConfig, "tune": TuneConfig}
 
 

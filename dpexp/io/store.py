@@ -22,6 +22,7 @@ import numpy as np
 import yaml
 from omegaconf import DictConfig, OmegaConf
 
+from dpexp.config.schema import EXECUTION_KEYS
 from dpexp.io.atomic import atomic_write, disk_errno
 from dpexp.io.h5writer import Filters, Writer
 from dpexp.io.provenance import provenance
@@ -144,14 +145,10 @@ def config_text(cfg: DictConfig | dict) -> str:
     return yaml.dump(data, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper), sort_keys=False)
 
 
-# How a run is executed, not what it computes: two configs that differ only here make the same run.
-EXECUTION_KEYS = (("sim", "batch"), ("sim", "progress"))
-
-
 def same_experiment(stored: str, resolved: str) -> bool:
     """True if two resolved config texts (:func:`config_text`) describe one experiment: equal, or equal
-    once the EXECUTION_KEYS are set aside (a run made with another ``sim.batch`` is the same run, bit
-    for bit; so is one made before that key existed)."""
+    once dpexp.config.schema.EXECUTION_KEYS are set aside (a run made with another ``sim.batch`` is the
+    same run, bit for bit; so is one made before that key existed)."""
     if stored == resolved:
         return True
     try:
@@ -159,7 +156,7 @@ def same_experiment(stored: str, resolved: str) -> bool:
     except yaml.YAMLError:
         return False
     for data in (a, b):
-        for group, key in EXECUTION_KEYS:
+        for group, key in (k.split(".") for k in EXECUTION_KEYS):
             if isinstance(data, dict) and isinstance(data.get(group), dict):
                 data[group].pop(key, None)
     return a == b
